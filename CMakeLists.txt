@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.16)
+project(viso_f VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+option(VISO_BUILD_TESTS "Build the Catch2 tests" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 CONFIG QUIET)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+set(VISO_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared real test data")
+
+# One library per top-level folder (DESIGN.md); order follows the dependency graph.
+add_subdirectory(core)
+add_subdirectory(filter)
+add_subdirectory(vision)
+add_subdirectory(sonar)
+add_subdirectory(calib)
+add_subdirectory(map)
+add_subdirectory(sim)
+add_subdirectory(tools)
+
+if(VISO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

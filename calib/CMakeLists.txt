@@ -1,0 +1,11 @@
+# viso_calib: see DESIGN.md. Sources are listed explicitly by the module's owner.
+file(GLOB VISO_CALIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(VISO_CALIB_SOURCES)
+  add_library(viso_calib STATIC ${VISO_CALIB_SOURCES})
+  target_include_directories(viso_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(viso_calib PUBLIC viso_core viso_sonar)
+else()
+  add_library(viso_calib INTERFACE)
+  target_include_directories(viso_calib INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(viso_calib INTERFACE viso_core viso_sonar)
+endif()

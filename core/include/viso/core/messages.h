@@ -1,0 +1,55 @@
+#pragma once
+// Sensor messages: what flows through System::feed. Frames per DESIGN.md.
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "viso/core/geometry.h"
+#include "viso/core/time.h"
+
+namespace viso {
+
+// One IMU sample in the IMU (= body) frame I. a_m = R_WI^T (a_W - g_W) + b_a + n_a.
+struct ImuSample {
+  TimeNs t_ns = 0;
+  Vec3 gyro_radps = Vec3::Zero();  // w_m, rad/s
+  Vec3 accel_mps2 = Vec3::Zero();  // a_m, specific force, m/s^2
+};
+
+// A synchronised stereo pair. Images are 8-bit, 1 (grey) or 3 (BGR) channels; either may be
+// empty when the file was missing (the reader then says so and skips the frame instead).
+struct StereoFrame {
+  TimeNs t_ns = 0;        // left camera timestamp
+  TimeNs t_right_ns = 0;  // right camera timestamp (equal to t_ns for a hardware-synced rig)
+  cv::Mat left;           // cam0
+  cv::Mat right;          // cam1
+  std::string left_path;  // source files, for messages
+  std::string right_path;
+};
+
+// One sonar scan: valid returns only, in the sonar frame So (x forward, y right, z down).
+struct SonarScan {
+  TimeNs t_ns = 0;  // ping time
+  std::vector<Eigen::Vector3f> points_So_m;
+  std::vector<float> intensity;  // same length as points_So_m (0 when the source has none)
+  std::string source;            // file (and packet) it came from
+};
+
+// Ground-truth state of the body (IMU) frame in the world frame W (EuRoC ground-truth row).
+struct GroundTruthState {
+  TimeNs t_ns = 0;
+  Pose T_WI;
+  Vec3 v_IinW_mps = Vec3::Zero();
+  Vec3 bias_gyro_radps = Vec3::Zero();
+  Vec3 bias_accel_mps2 = Vec3::Zero();
+};
+
+using Measurement = std::variant<ImuSample, StereoFrame, SonarScan>;
+
+inline TimeNs timestamp_of(const Measurement& m) {
+  return std::visit([](const auto& x) { return x.t_ns; }, m);
+}
+
+}  // namespace viso

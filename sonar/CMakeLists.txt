@@ -1,0 +1,11 @@
+# viso_sonar: see DESIGN.md. Sources are listed explicitly by the module's owner.
+file(GLOB VISO_SONAR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(VISO_SONAR_SOURCES)
+  add_library(viso_sonar STATIC ${VISO_SONAR_SOURCES})
+  target_include_directories(viso_sonar PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(viso_sonar PUBLIC viso_core viso_filter)
+else()
+  add_library(viso_sonar INTERFACE)
+  target_include_directories(viso_sonar INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(viso_sonar INTERFACE viso_core viso_filter)
+endif()

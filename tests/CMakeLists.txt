@@ -1,0 +1,21 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+add_library(viso_catch_main STATIC catch_main.cpp)
+target_link_libraries(viso_catch_main PUBLIC Catch2::Catch2)
+
+# viso_add_test(NAME SOURCES... LIBS ...): one Catch2 executable, its cases registered in ctest.
+function(viso_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE viso_catch_main ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE VISO_SHARED_DATA="${VISO_SHARED_DATA}"
+                             VISO_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VISO_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" DISCOVERY_MODE PRE_TEST)
+endfunction()
+
+# One folder of tests per library; each owner writes its folder's CMakeLists.txt.
+foreach(m core filter vision sonar calib map sim tools)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/CMakeLists.txt)
+    add_subdirectory(${m})
+  endif()
+endforeach()

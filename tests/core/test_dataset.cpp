@@ -1,0 +1,255 @@
+// The streaming reader on a small EuRoC-layout folder with the quirks of real EuRoC folders
+// (DATASET.md) and with bad input of every kind the reader promises to handle.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "viso/core/csv.h"
+#include "viso/core/dataset.h"
+#include "viso/core/pcd.h"
+#include "viso/core/sensor_yaml.h"
+
+namespace fs = std::filesystem;
+using namespace viso;
+
+namespace {
+
+void write_text(const fs::path& p, const std::string& s) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p) << s;
+}
+
+const char* kImuYaml = R"(%YAML:1.0
+#Default imu sensor yaml file
+sensor_type: imu
+comment: VI-Sensor IMU (ADIS16448)
+T_BS:
+  cols: 4
+  rows: 4
+  data: [1.0, 0.0, 0.0, 0.0,
+         0.0, 1.0, 0.0, 0.0,
+         0.0, 0.0, 1.0, 0.0,
+         0.0, 0.0, 0.0, 1.0]
+rate_hz: 200
+gyroscope_noise_density: 1.6968e-04
+gyroscope_random_walk: 1.9393e-05
+accelerometer_noise_density: 2.0000e-3
+accelerometer_random_walk: 3.0000e-3
+)";
+
+std::string cam_yaml(double tx) {
+  return std::string(R"(%YAML:1.0
+sensor_type: camera
+comment: VI-Sensor cam
+T_BS:
+  cols: 4
+  rows: 4
+  data: [0.0148655429818, -0.999880929698, 0.00414029679422, )") + std::to_string(tx) + R"(,
+         0.999557249008, 0.0149672133247, 0.025715529948, 0.136645400144,
+         -0.0257744366974, 0.00375618835797, 0.999660727178, -0.0198435579657,
+         0.0, 0.0, 0.0, 1.0]
+rate_hz: 20
+resolution: [752, 480]
+camera_model: pinhole
+intrinsics: [458.654, 457.296, 367.215, 248.375] #fu, fv, cu, cv
+distortion_model: radial-tangential
+distortion_coefficients: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
+)";
+}
+
+// A folder: IMU at 200 Hz for 0.5 s with three bad rows, cameras at 20 Hz with one image file
+// missing, sonar at 5 Hz (one binary and two ascii PCD files).
+fs::path make_quirky_sequence() {
+  const fs::path root = fs::temp_directory_path() / "viso_test_quirky_seq";
+  fs::remove_all(root);
+  const fs::path mav = root / "mav0";
+  write_text(mav / "imu0" / "sensor.yaml", kImuYaml);
+  write_text(mav / "cam0" / "sensor.yaml", cam_yaml(-0.0216401454975));
+  write_text(mav / "cam1" / "sensor.yaml", cam_yaml(0.0383401454975));
+  const TimeNs t0 = 1403715273262142976LL;
+  std::ofstream imu(mav / "imu0" / "data.csv");
+  imu << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+         "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\r\n";  // Windows line ends occur in the wild
+  for (int i = 0; i <= 100; ++i) {
+    const TimeNs t = t0 + i * 5000000LL;
+    imu << t << ",0.01,-0.02,0.03,9.7," << 0.01 * i << ",0.2\r\n";
+    if (i == 10) imu << t0 + 10 * 5000000LL + 1000 << ",0.01,nan,0.03,9.7,0.0,0.2\n";  // NaN
+    if (i == 20) imu << t0 + 20 * 5000000LL + 1000 << ",0.01,0.02\n";                  // truncated row
+    if (i == 30) imu << t0 + 25 * 5000000LL << ",0.01,0.02,0.03,9.7,0.0,0.2\n";         // backwards
+  }
+  imu.close();
+  for (const char* cam : {"cam0", "cam1"}) {
+    std::ofstream csv(mav / cam / "data.csv");
+    csv << "#timestamp [ns],filename\n";
+    fs::create_directories(mav / cam / "data");
+    for (int i = 0; i < 10; ++i) {
+      const TimeNs t = t0 + 10000000LL + i * 50000000LL;
+      csv << t << "," << t << ".png\n";
+      if (i == 4 && std::string(cam) == "cam0") continue;  // row listed, file missing
+      cv::Mat img(48, 64, CV_8UC1, cv::Scalar(10 * i));
+      cv::imwrite((mav / cam / "data" / (std::to_string(t) + ".png")).string(), img);
+    }
+  }
+  write_text(mav / "sonar0" / "sensor.yaml",
+             "sensor_type: sonar3d\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1,0,0,0.1, 0,1,0,0, 0,0,1,0.05, 0,0,0,1]\n"
+             "rate_hz: 5\nfov_horizontal_deg: 90\nfov_vertical_deg: 40\nwidth: 256\nheight: 64\n"
+             "range_min_m: 0.3\nrange_max_m: 15.0\n");
+  std::ofstream son(mav / "sonar0" / "data.csv");
+  son << "#timestamp [ns],filename\n";
+  fs::create_directories(mav / "sonar0" / "data");
+  for (int i = 0; i < 3; ++i) {
+    const TimeNs t = t0 + 20000000LL + i * 200000000LL;
+    son << t << "," << t << ".pcd\n";
+    const std::string p = (mav / "sonar0" / "data" / (std::to_string(t) + ".pcd")).string();
+    if (i == 0) {
+      SonarScan s;
+      s.points_So_m = {Eigen::Vector3f(1, 2, 3), Eigen::Vector3f(4, 5, 6)};
+      s.intensity = {0.5f, 0.25f};
+      write_pcd(p, s);
+    } else {
+      write_text(p, "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n"
+                    "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1 0 0 7\n2 0 nan 8\n3 1 1 9\n");
+    }
+  }
+  son.close();
+  return root;
+}
+
+}  // namespace
+
+TEST_CASE("sensor.yaml with the %YAML:1.0 directive and multi-line lists", "[dataset]") {
+  const fs::path root = make_quirky_sequence();
+  const SensorInfo cam = read_sensor_yaml((root / "mav0/cam0/sensor.yaml").string(), "cam0");
+  REQUIRE(cam.camera);
+  CHECK(cam.camera->width == 752);
+  CHECK(cam.camera->fu == Approx(458.654));
+  CHECK(cam.camera->dist[0] == Approx(-0.28340811));
+  CHECK(cam.T_BS.p.x() == Approx(-0.0216401454975));
+  CHECK(cam.T_BS.p.y() == Approx(0.136645400144));
+  CHECK(cam.rate_hz == 20.0);
+  // Round trip through the writer.
+  const std::string out = (fs::temp_directory_path() / "viso_cam_rt.yaml").string();
+  write_sensor_yaml(out, cam);
+  const SensorInfo back = read_sensor_yaml(out, "cam0");
+  CHECK((back.T_BS.matrix() - cam.T_BS.matrix()).norm() < 1e-12);
+  CHECK(back.camera->cv == Approx(248.375));
+}
+
+TEST_CASE("the streaming reader merges all sensors in time order and skips bad rows", "[dataset]") {
+  const fs::path root = make_quirky_sequence();
+  std::vector<std::string> warnings;
+  DatasetReader reader(root.string(), {}, [&](const std::string& w) { warnings.push_back(w); });
+  REQUIRE(reader.has_stereo());
+  REQUIRE(reader.has_sonar());
+  Measurement m;
+  TimeNs last = 0;
+  int n_imu = 0, n_cam = 0, n_sonar = 0;
+  bool ordered = true;
+  size_t sonar_points = 0;
+  while (reader.next(&m)) {
+    const TimeNs t = timestamp_of(m);
+    ordered = ordered && t >= last;
+    last = t;
+    if (auto* s = std::get_if<ImuSample>(&m)) {
+      ++n_imu;
+      CHECK(std::isfinite(s->gyro_radps.y()));
+    } else if (auto* f = std::get_if<StereoFrame>(&m)) {
+      ++n_cam;
+      CHECK(f->left.rows == 48);
+      CHECK(f->right.cols == 64);
+    } else if (auto* sc = std::get_if<SonarScan>(&m)) {
+      ++n_sonar;
+      sonar_points += sc->points_So_m.size();
+    }
+  }
+  CHECK(ordered);
+  CHECK(n_imu == 101);      // 104 rows, 3 bad ones skipped
+  CHECK(n_cam == 9);        // 10 rows, 1 missing file
+  CHECK(n_sonar == 3);
+  CHECK(sonar_points == 2 + 2 + 2);  // the NaN point of each ascii file dropped
+  CHECK(reader.counts().at("imu0").skipped == 3);
+  CHECK(reader.counts().at("cam0").skipped == 1);
+  // Each warning names its file and, for CSV rows, its line.
+  auto has = [&](const std::string& needle) {
+    for (const auto& w : warnings)
+      if (w.find(needle) != std::string::npos) return true;
+    return false;
+  };
+  CHECK(has("imu0/data.csv:13: non-numeric, NaN or Inf"));
+  CHECK(has("imu0/data.csv:24: expected 7 columns"));
+  CHECK(has("goes backwards"));
+  CHECK(has("image file missing"));
+  CHECK(has("non-finite points dropped"));
+}
+
+TEST_CASE("missing or invalid sensor.yaml stops with a message naming file and key", "[dataset]") {
+  const fs::path root = make_quirky_sequence();
+  fs::remove(root / "mav0/cam1/sensor.yaml");
+  CHECK_THROWS_WITH(DatasetReader(root.string()), Catch::Contains("cam1/sensor.yaml: missing"));
+  write_text(root / "mav0/cam1/sensor.yaml", "sensor_type: camera\nT_BS: {cols: 4, rows: 4, data: [1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]}\n");
+  CHECK_THROWS_WITH(DatasetReader(root.string()), Catch::Contains("key 'resolution': missing required key"));
+  write_text(root / "mav0/cam1/sensor.yaml", cam_yaml(0.0).replace(0, 0, "").replace(cam_yaml(0.0).find("[752, 480]"), 10, "[752, abc]"));
+  CHECK_THROWS_WITH(DatasetReader(root.string()), Catch::Contains("key 'resolution': expected a number"));
+  fs::remove_all(root / "mav0/imu0");
+  CHECK_THROWS_WITH(DatasetReader(root.string()), Catch::Contains("imu0/sensor.yaml: missing"));
+  CHECK_THROWS_WITH(DatasetReader((root / "nope").string()), Catch::Contains("no mav0"));
+}
+
+TEST_CASE("a truncated PCD file is an error naming the file", "[dataset]") {
+  const fs::path p = fs::temp_directory_path() / "viso_trunc.pcd";
+  SonarScan s;
+  for (int i = 0; i < 100; ++i) s.points_So_m.emplace_back(i, 0, 1), s.intensity.push_back(1);
+  write_pcd(p.string(), s);
+  fs::resize_file(p, fs::file_size(p) - 10);
+  SonarScan r;
+  CHECK_THROWS_WITH(read_pcd(p.string(), &r), Catch::Contains("viso_trunc.pcd: truncated"));
+}
+
+TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
+  const fs::path root = fs::temp_directory_path() / "viso_test_written_seq";
+  fs::remove_all(root);
+  {
+    DatasetWriter w(root.string());
+    SensorInfo imu;
+    imu.name = "imu0", imu.sensor_type = "imu", imu.rate_hz = 200, imu.imu = ImuNoise{};
+    w.write_sensor(imu);
+    SensorInfo c0;
+    c0.name = "cam0", c0.sensor_type = "camera", c0.rate_hz = 20, c0.camera = CameraIntrinsics{};
+    SensorInfo c1 = c0;
+    c1.name = "cam1";
+    c1.T_BS.p = Vec3(0.1, 0, 0);
+    w.write_sensor(c0);
+    w.write_sensor(c1);
+    SensorInfo so;
+    so.name = "sonar0", so.sensor_type = "sonar3d", so.rate_hz = 5, so.sonar = SonarGeometry{};
+    w.write_sensor(so);
+    for (int i = 0; i < 20; ++i) {
+      ImuSample s;
+      s.t_ns = 1000 + i * 5000000LL;
+      s.accel_mps2 = Vec3(0, 0, 9.81 + i);
+      w.add_imu(s);
+      GroundTruthState g;
+      g.t_ns = s.t_ns;
+      g.T_WI.p = Vec3(i, 0, 0);
+      w.add_groundtruth(g);
+    }
+    w.add_stereo(2000, cv::Mat(10, 10, CV_8UC3, cv::Scalar(1, 2, 3)), cv::Mat(10, 10, CV_8UC3, cv::Scalar(4, 5, 6)));
+    SonarScan sc;
+    sc.t_ns = 3000;
+    sc.points_So_m = {Eigen::Vector3f(1, 2, 3)};
+    sc.intensity = {0.5f};
+    w.add_sonar(sc);
+  }
+  DatasetReader r(root.string());
+  std::vector<int> order;
+  Measurement m;
+  while (r.next(&m)) order.push_back(static_cast<int>(m.index()));
+  REQUIRE(order.size() == 22);
+  CHECK(order[0] == 0);
+  CHECK(order[1] == 1);  // camera at t=2000 after the IMU at t=1000
+  CHECK(order[2] == 2);
+  REQUIRE(r.ground_truth().size() == 20);
+  CHECK(r.ground_truth().back().T_WI.p.x() == Approx(19.0));
+  CHECK(r.rig().cam1->T_BS.p.x() == Approx(0.1));
+}

@@ -1,0 +1,17 @@
+// `viso calib`: placeholder until its issue lands; says so clearly and fails.
+#include <iostream>
+
+#include "viso/tools/commands.h"
+
+namespace viso::cli {
+
+void register_calib(CLI::App& app, ExitCode& rc) {
+  auto* cmd = app.add_subcommand("calib", "(not yet implemented)");
+  cmd->allow_extras();
+  cmd->callback([&rc]() {
+    std::cerr << "viso calib: not yet implemented in this version of VISO-F\n";
+    rc.value = 2;
+  });
+}
+
+}  // namespace viso::cli

@@ -1,0 +1,11 @@
+# viso_vision: see DESIGN.md. Sources are listed explicitly by the module's owner.
+file(GLOB VISO_VISION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(VISO_VISION_SOURCES)
+  add_library(viso_vision STATIC ${VISO_VISION_SOURCES})
+  target_include_directories(viso_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(viso_vision PUBLIC viso_core viso_filter opencv_imgproc opencv_video opencv_calib3d opencv_features2d)
+else()
+  add_library(viso_vision INTERFACE)
+  target_include_directories(viso_vision INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(viso_vision INTERFACE viso_core viso_filter opencv_imgproc opencv_video opencv_calib3d opencv_features2d)
+endif()
