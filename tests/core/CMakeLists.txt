@@ -1,1 +1,2 @@
-viso_add_test(test_core SOURCES test_geometry.cpp test_dataset.cpp test_config.cpp LIBS viso_core)
+file(GLOB VISO_TEST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+viso_add_test(test_core SOURCES ${VISO_TEST_CORE_SOURCES} LIBS viso_core)
