@@ -304,30 +304,31 @@ bool DatasetReader::next_sonar(SonarScan* s) {
 
 bool DatasetReader::next(Measurement* m) {
   constexpr TimeNs kEnd = std::numeric_limits<TimeNs>::max();
-  const TimeNs t_imu = (imu_ && imu_->head) ? imu_->head->t_ns : kEnd;
-  const TimeNs t_cam = (opt_.use_cameras && cam_i_ < cam0_rows_.size()) ? cam0_rows_[cam_i_].t_ns : kEnd;
-  const TimeNs t_son = (opt_.use_sonar && sonar_i_ < sonar_rows_.size()) ? sonar_rows_[sonar_i_].t_ns : kEnd;
-  if (t_imu == kEnd && t_cam == kEnd && t_son == kEnd) return false;
-  if (t_imu <= t_cam && t_imu <= t_son) {
-    *m = *imu_->head;
-    ++counts_["imu0"].emitted;
-    imu_->advance();
-    return true;
-  }
-  if (t_cam <= t_son) {
-    StereoFrame f;
-    if (next_stereo(&f)) {
-      *m = std::move(f);
+  for (;;) {  // one pass per consumed row; a skipped row re-checks the merge order
+    const TimeNs t_imu = (imu_ && imu_->head) ? imu_->head->t_ns : kEnd;
+    const TimeNs t_cam = (opt_.use_cameras && cam_i_ < cam0_rows_.size()) ? cam0_rows_[cam_i_].t_ns : kEnd;
+    const TimeNs t_son = (opt_.use_sonar && sonar_i_ < sonar_rows_.size()) ? sonar_rows_[sonar_i_].t_ns : kEnd;
+    if (t_imu == kEnd && t_cam == kEnd && t_son == kEnd) return false;
+    if (t_imu <= t_cam && t_imu <= t_son) {
+      *m = *imu_->head;
+      ++counts_["imu0"].emitted;
+      imu_->advance();
       return true;
     }
-    return next(m);  // that row was skipped
+    if (t_cam <= t_son) {
+      StereoFrame f;
+      if (next_stereo(&f)) {
+        *m = std::move(f);
+        return true;
+      }
+      continue;
+    }
+    SonarScan s;
+    if (next_sonar(&s)) {
+      *m = std::move(s);
+      return true;
+    }
   }
-  SonarScan s;
-  if (next_sonar(&s)) {
-    *m = std::move(s);
-    return true;
-  }
-  return next(m);
 }
 
 // ---------------------------------------------------------------------------------------------

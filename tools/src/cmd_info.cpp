@@ -27,19 +27,20 @@ void print_series(const std::string& name, const Series& s, const SensorCounts& 
     return;
   }
   const double dur = ns_to_sec(s.t.back() - s.t.front());
-  const double rate = (s.t.size() - 1) / dur;
+  const double mean_rate = (s.t.size() - 1) / dur;
   std::vector<TimeNs> dt(s.t.size() - 1);
   for (size_t i = 1; i < s.t.size(); ++i) dt[i - 1] = s.t[i] - s.t[i - 1];
   std::vector<TimeNs> sorted = dt;
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
   const TimeNs period = sorted[sorted.size() / 2];
+  const double rate = 1e9 / static_cast<double>(period);
   std::printf("           %.6f s .. %.6f s, duration %.3f s\n", ns_to_sec(s.t.front()), ns_to_sec(s.t.back()), dur);
+  std::printf("           rate %.3f Hz measured (median period %.3f ms; %.3f Hz on average, gaps included)", rate,
+              period * 1e-6, mean_rate);
   if (s.yaml_rate_hz > 0)
-    std::printf("           rate %.3f Hz measured (median period %.3f ms), %.3f Hz in sensor.yaml%s\n", rate,
-                period * 1e-6, s.yaml_rate_hz,
+    std::printf(", %.3f Hz in sensor.yaml%s", s.yaml_rate_hz,
                 std::abs(rate - s.yaml_rate_hz) > 0.05 * s.yaml_rate_hz ? "  <- differs by more than 5%" : "");
-  else
-    std::printf("           rate %.3f Hz measured (median period %.3f ms)\n", rate, period * 1e-6);
+  std::printf("\n");
   int gaps = 0;
   for (size_t i = 0; i < dt.size(); ++i) {
     if (dt[i] > 3 * period) {

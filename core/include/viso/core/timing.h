@@ -1,0 +1,56 @@
+#pragma once
+// Per-stage timing statistics for reports and benchmarks (mean, p99 in milliseconds) and the
+// process's peak memory. No printing here: callers format the figures.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace viso {
+
+class TimingStats {
+ public:
+  void add_ms(double ms) { samples_ms_.push_back(ms); }
+  size_t count() const { return samples_ms_.size(); }
+  double total_ms() const {
+    double s = 0;
+    for (double x : samples_ms_) s += x;
+    return s;
+  }
+  double mean_ms() const { return samples_ms_.empty() ? 0.0 : total_ms() / samples_ms_.size(); }
+  // Nearest-rank percentile, q in [0, 100].
+  double percentile_ms(double q) const {
+    if (samples_ms_.empty()) return 0.0;
+    std::vector<double> v = samples_ms_;
+    const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::ceil(q / 100.0 * v.size())) - (q > 0 ? 1 : 0));
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+    return v[k];
+  }
+  double p99_ms() const { return percentile_ms(99.0); }
+  double max_ms() const { return samples_ms_.empty() ? 0.0 : *std::max_element(samples_ms_.begin(), samples_ms_.end()); }
+
+ private:
+  std::vector<double> samples_ms_;
+};
+
+// Adds the elapsed wall time to a TimingStats when it goes out of scope.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(TimingStats* stats) : stats_(stats), t0_(std::chrono::steady_clock::now()) {}
+  ~ScopedTimer() {
+    if (stats_)
+      stats_->add_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count());
+  }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+ private:
+  TimingStats* stats_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+// Peak resident set size of this process in MiB (getrusage).
+double peak_rss_mib();
+
+}  // namespace viso

@@ -1,0 +1,16 @@
+#include <catch2/catch.hpp>
+
+#include "viso/core/timing.h"
+
+TEST_CASE("timing statistics: mean and nearest-rank percentiles", "[timing]") {
+  viso::TimingStats s;
+  for (int i = 1; i <= 200; ++i) s.add_ms(i);
+  CHECK(s.mean_ms() == Approx(100.5));
+  CHECK(s.p99_ms() == Approx(198.0));
+  CHECK(s.percentile_ms(50) == Approx(100.0));
+  CHECK(s.percentile_ms(100) == Approx(200.0));
+  CHECK(s.max_ms() == 200.0);
+  CHECK(viso::peak_rss_mib() > 1.0);
+  viso::TimingStats empty;
+  CHECK(empty.p99_ms() == 0.0);
+}
