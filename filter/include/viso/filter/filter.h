@@ -1,0 +1,112 @@
+#pragma once
+// The filter facade: IMU buffer + initialisation + propagation + the clone window + the state.
+//
+// How a caller (the System, an updater) uses it:
+//   Filter f(params, imu_noise);
+//   f.set_pose_callback([](const PoseOutput& o) { ... });      // IMU-rate feed for a controller
+//   f.feed_imu(sample);                 // every IMU sample; initialises itself when still
+//   if (!f.initialized()) -> f.init_status() says why
+//   updaters are owned by the caller: call updater.attach(f) once f.initialized() turns true,
+//   then route each measurement m to its updater: updater.process(f, m).
+// Inside an updater:
+//   f.propagate_to(t_imu_ns)            // mean + covariance to an exact time (interpolated IMU)
+//   CloneBlock* c = f.augment_clone(t_sensor_ns, "cam", td)  // propagates to t_sensor + t_d and
+//                                       // clones T_WI there, with d clone / d t_d when td given
+//   c->offset(), c->value (T_WI), c->fej            // index in P and linearisation points
+//   f.clones("cam")                      // that group's clones, oldest first
+//   f.update(ls, chi2_limit)             // EKF update, LinearSystem over chosen blocks
+//   f.marginalize(c)                     // drops a clone (or any block) from the state
+//   f.add_block(std::make_unique<PoseBlock>("T_ISo", T_ISo), cov6)  // new calibration block
+// The state only moves forward in time: propagate_to(t) with t < imu().t_ns is refused
+// (returns false).
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "viso/core/calibration.h"
+#include "viso/core/messages.h"
+#include "viso/filter/filter_params.h"
+#include "viso/filter/imu_buffer.h"
+#include "viso/filter/state.h"
+#include "viso/filter/static_initializer.h"
+
+namespace viso::filter {
+
+// What the IMU-rate pose callback receives.
+struct PoseOutput {
+  TimeNs t_ns = 0;
+  Pose T_WI;
+  Vec3 v_IinW = Vec3::Zero();
+  Vec3 w_I = Vec3::Zero();  // bias-corrected angular velocity, rad/s
+  Eigen::Matrix<double, 9, 9> cov = Eigen::Matrix<double, 9, 9>::Zero();  // [theta_W, p, v]
+};
+
+class Filter {
+ public:
+  Filter(const FilterParams& params, const ImuNoise& imu_noise);
+
+  // --- IMU stream -------------------------------------------------------------------------
+  // Buffers the sample; before initialisation, tries the static initialiser; after, predicts
+  // the IMU-rate pose (mean: RK4 from the state; covariance: the IMU block propagated) and calls
+  // the pose callback; applies a zero-velocity update when enabled and still. Refused samples
+  // (out of order, not finite) return false.
+  bool feed_imu(const ImuSample& s);
+  void set_pose_callback(std::function<void(const PoseOutput&)> cb) { pose_cb_ = std::move(cb); }
+
+  bool initialized() const { return state_ != nullptr; }
+  const std::string& init_status() const { return init_status_; }
+  // Initialises explicitly (ground truth, another initialiser). Drops any previous state.
+  void initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P);
+
+  // --- state access ----------------------------------------------------------------------
+  State& state();
+  const State& state() const;
+  const ImuBuffer& imu_buffer() const { return buffer_; }
+  const FilterParams& params() const { return params_; }
+  const ImuNoise& imu_noise() const { return noise_; }
+  Vec3 gravity_W() const { return Vec3(0.0, 0.0, -params_.gravity_mps2); }
+
+  // --- operations used by updaters -------------------------------------------------------
+  bool propagate_to(TimeNs t_ns);
+  // Propagates to t_sensor + t_d (t_d = td->value(0) in s, or 0) and adds a clone of T_WI,
+  // named "<group>_<t_sensor_ns>". With td, the clone's cross-covariance includes
+  // d clone / d t_d = [w_W; v_W] (OpenVINS augment_clone). nullptr if the IMU does not cover it.
+  CloneBlock* augment_clone(TimeNs t_sensor_ns, const std::string& group,
+                            const VectorBlock* td = nullptr);
+  std::vector<CloneBlock*> clones(const std::string& group) const;  // oldest first
+  CloneBlock* clone_at(const std::string& group, TimeNs t_sensor_ns) const;
+  UpdateResult update(const LinearSystem& ls, double chi2_limit = 0.0);
+  void marginalize(const StateBlock* block);
+  template <class B>
+  B* add_block(std::unique_ptr<B> block, const Eigen::MatrixXd& cov) {
+    return state().add_block(std::move(block), cov);
+  }
+
+  // Bias-corrected angular velocity in I at time t (interpolated), for time-offset Jacobians.
+  bool angular_velocity_at(TimeNs t_ns, Vec3* w_I) const;
+
+  // Number of zero-velocity updates applied so far.
+  long long zupt_count() const { return zupt_count_; }
+
+ private:
+  void predict_output(const ImuSample& s);
+  void try_zupt();
+
+  FilterParams params_;
+  ImuNoise noise_;
+  ImuBuffer buffer_;
+  StaticInitializer initializer_;
+  std::unique_ptr<State> state_;
+  std::string init_status_ = "no IMU data yet";
+  std::function<void(const PoseOutput&)> pose_cb_;
+  // IMU-rate prediction from the state's time to the newest sample (reset by propagate_to).
+  TimeNs pred_t_ns_ = 0;
+  ImuState pred_x_;
+  Eigen::Matrix<double, 15, 15> pred_Phi_ = Eigen::Matrix<double, 15, 15>::Identity();
+  Eigen::Matrix<double, 15, 15> pred_Qd_ = Eigen::Matrix<double, 15, 15>::Zero();
+  long long zupt_count_ = 0;
+  TimeNs last_zupt_ns_ = 0;
+};
+
+}  // namespace viso::filter

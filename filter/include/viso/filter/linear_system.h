@@ -1,0 +1,37 @@
+#pragma once
+// A linearised measurement handed by an updater to State::update (STYLE.md item 3): the Jacobian
+// H over an ordered list of blocks (columns concatenated in that order), residual r = z - h(x̂)
+// and noise covariance R. Every updater (visual, sonar, zero-velocity, ...) produces one of these.
+#include <Eigen/Core>
+#include <vector>
+
+#include "viso/filter/state_block.h"
+
+namespace viso::filter {
+
+struct LinearSystem {
+  std::vector<const StateBlock*> blocks;  // the blocks H's columns refer to, in order
+  Eigen::MatrixXd H;                      // rows x sum(block sizes)
+  Eigen::VectorXd r;                      // rows
+  Eigen::MatrixXd R;                      // rows x rows, or empty with noise_var set
+  double noise_var = 0.0;                 // isotropic noise sigma^2 when R is empty
+
+  int rows() const { return static_cast<int>(r.size()); }
+  int cols() const;  // sum of the block sizes
+};
+
+// Appends `b` (rows with the same block list) below `a`; both isotropic with the same variance,
+// or both with full R.
+void stack(LinearSystem& a, const LinearSystem& b);
+
+// QR compression (OpenVINS UpdaterHelper::measurement_compress_inplace idea): when rows > cols,
+// replaces (H, r) by (R_H, Q^T r) of the thin QR of H, which keeps the update identical for
+// isotropic noise. No-op otherwise. Requires noise_var (isotropic) noise.
+void compress(LinearSystem& ls);
+
+// Left-nullspace projection: given [H_x | H_f] r with H_f (rows x k, full column rank), replaces
+// (H_x, r) by (N^T H_x, N^T r) where N^T H_f = 0 (rows - k rows), by Householder QR of H_f.
+// Noise must be isotropic (it stays so). Returns false when rows <= k.
+bool project_left_nullspace(Eigen::MatrixXd& H_x, Eigen::MatrixXd& H_f, Eigen::VectorXd& r);
+
+}  // namespace viso::filter

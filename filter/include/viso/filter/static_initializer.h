@@ -1,0 +1,44 @@
+#pragma once
+// Static initialisation from the IMU alone.
+//
+// While the vehicle stands still (over a window of window_s, the accel standard deviation per
+// axis below max_accel_std and the gyro norm's std below max_gyro_std), the mean specific force
+// gives gravity: R_WI is the smallest rotation that maps the mean accel direction to +z (yaw 0;
+// yaw is unobservable anyway), b_g is the mean gyro, b_a = 0, v = 0, p = 0. It initialises as soon
+// as one still window is seen, i.e. DURING the still period, so a sequence that never moves still
+// yields poses.
+//
+// While it moves, try() refuses with a reason ("moving: accel std 0.31 m/s^2 > 0.05").
+// Fallback (documented, off by default): if fallback_after_s > 0 and no still window was found
+// within that time after the first sample, it initialises from the last window anyway (gravity
+// from the mean accel, which is biased by the motion's mean acceleration, b_g = 0, and the
+// larger fallback prior sigmas), and says so in the result's reason.
+#include <optional>
+#include <string>
+
+#include "viso/filter/filter_params.h"
+#include "viso/filter/imu_buffer.h"
+#include "viso/filter/state_block.h"
+
+namespace viso::filter {
+
+struct InitResult {
+  bool ok = false;
+  bool fallback = false;
+  std::string reason;  // why not (when !ok) or how (fallback)
+  ImuState x;
+  TimeNs t_ns = 0;     // time of x (the last sample of the window)
+  Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Identity();
+};
+
+class StaticInitializer {
+ public:
+  explicit StaticInitializer(const InitParams& params) : params_(params) {}
+  // Inspects the newest window_s of the buffer.
+  InitResult try_initialize(const ImuBuffer& buffer) const;
+
+ private:
+  InitParams params_;
+};
+
+}  // namespace viso::filter

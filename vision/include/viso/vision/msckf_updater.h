@@ -1,0 +1,112 @@
+#pragma once
+// MSCKF visual updater (Mourikis & Roumeliotis 2007; OpenVINS UpdaterMSCKF): per stereo frame it
+// clones the IMU pose at t_cam + t_d, stores the front-end's observations, and updates with the
+// features whose track ended (lost_ids) or that reach the oldest clone of a full window:
+// stereo-aided multi-view triangulation, Jacobians w.r.t. clones and camera-IMU extrinsics,
+// left-nullspace projection of the feature, per-feature chi-square gate, stacking, QR
+// compression, one EKF update; then the oldest clone is marginalised.
+// Online calibration: T_IC0, T_IC1 (PoseBlocks "T_IC0"/"T_IC1") and t_d (VectorBlock
+// "t_d_cam", t_imu = t_cam + t_d) are state blocks when enabled; t_d enters through the clones'
+// cross-covariance (Filter::augment_clone).
+#include <Eigen/Core>
+#include <unordered_map>
+#include <vector>
+
+#include "viso/filter/chi2.h"
+#include "viso/filter/filter.h"
+#include "viso/filter/updater.h"
+#include "viso/vision/feature_track.h"
+#include "viso/vision/msckf_triangulation.h"
+
+namespace viso::vision {
+
+struct MsckfParams {
+  int max_clones = 11;               // window size (camera clones)
+  int min_track_length = 3;          // clones a feature needs to be used
+  double sigma_px = 1.0;             // pixel noise (converted with each camera's fu)
+  double chi2_probability = 0.95;    // per-feature gate
+  double chi2_multiplier = 1.0;      // gate = multiplier * chi2_quantile(p, dof)
+  int max_features_per_update = 60;  // most features per EKF update (longest tracks first)
+  bool calibrate_extrinsics = true;
+  bool calibrate_time_offset = true;
+  double sigma_extrinsic_rot_rad = 0.005;  // prior sigmas of the online calibration
+  double sigma_extrinsic_pos_m = 0.005;
+  double sigma_time_offset_s = 0.005;
+  TriangulationParams triangulation;
+
+  template <class V>
+  void visit(V& v) {
+    v("max_clones", max_clones, "camera clones in the sliding window");
+    v("min_track_length", min_track_length, "clones a feature needs for an update");
+    v("sigma_px", sigma_px, "feature measurement noise, px");
+    v("chi2_probability", chi2_probability, "per-feature chi-square gate probability");
+    v("chi2_multiplier", chi2_multiplier, "gate scale");
+    v("max_features_per_update", max_features_per_update, "most features per update");
+    v("calibrate_extrinsics", calibrate_extrinsics, "estimate T_IC0, T_IC1 online");
+    v("calibrate_time_offset", calibrate_time_offset, "estimate the camera time offset online");
+    v("sigma_extrinsic_rot_rad", sigma_extrinsic_rot_rad, "prior sigma of the extrinsic rotation");
+    v("sigma_extrinsic_pos_m", sigma_extrinsic_pos_m, "prior sigma of the extrinsic translation");
+    v("sigma_time_offset_s", sigma_time_offset_s, "prior sigma of the time offset");
+    v.section("triangulation", triangulation, "feature triangulation");
+  }
+};
+
+// The stereo rig as the updater needs it (Eigen only).
+struct StereoRigModel {
+  Pose T_IC0, T_IC1;            // body <- camera
+  double fu0 = 458.0, fu1 = 458.0;  // focal lengths, px (noise conversion)
+  double time_offset_s = 0.0;   // initial t_d (t_imu = t_cam + t_d)
+};
+
+// One observation of a feature at one camera clone.
+struct MsckfObservation {
+  TimeNs t_ns = 0;  // camera stamp = clone key
+  Eigen::Vector2d xy_left;
+  bool has_right = false;
+  Eigen::Vector2d xy_right;
+};
+
+// The residual and Jacobians of one feature (exposed for the tests).
+struct FeatureLinearization {
+  std::vector<const filter::StateBlock*> blocks;  // clones, then T_IC0, T_IC1 if estimated
+  Eigen::MatrixXd H_x;  // 2m x cols(blocks)
+  Eigen::MatrixXd H_f;  // 2m x 3 (w.r.t. p_FinW)
+  Eigen::VectorXd r;    // 2m, normalised coordinates
+};
+
+class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
+ public:
+  MsckfUpdater(const MsckfParams& params, const StereoRigModel& rig);
+  std::string name() const override { return "msckf_visual"; }
+  void attach(filter::Filter& f) override;
+  filter::UpdateResult process(filter::Filter& f, const FrameTracks& frame) override;
+
+  // Current extrinsic / time-offset estimates (the state's when estimated).
+  Pose T_IC(int cam) const;
+  double time_offset_s() const;
+  const filter::PoseBlock* extrinsic_block(int cam) const { return ext_[cam]; }
+  const filter::VectorBlock* time_offset_block() const { return td_; }
+
+  // Linearisation of one feature at p_FinW over the given observations (all of whose clones
+  // must be in the filter). use_fej: clones' Jacobians at their first estimates.
+  bool linearize(const filter::Filter& f, const std::vector<MsckfObservation>& obs,
+                 const Vec3& p_FinW, bool use_fej, FeatureLinearization* out) const;
+
+  // Timings of the last process() call, ms.
+  double last_update_ms() const { return last_update_ms_; }
+  std::size_t num_tracked_features() const { return tracks_.size(); }
+
+ private:
+  void use_features(filter::Filter& f, const std::vector<std::uint64_t>& ids,
+                    filter::LinearSystem* stacked);
+
+  MsckfParams params_;
+  StereoRigModel rig_;
+  filter::PoseBlock* ext_[2] = {nullptr, nullptr};
+  filter::VectorBlock* td_ = nullptr;
+  filter::Chi2Table chi2_;
+  std::unordered_map<std::uint64_t, std::vector<MsckfObservation>> tracks_;
+  double last_update_ms_ = 0.0;
+};
+
+}  // namespace viso::vision
