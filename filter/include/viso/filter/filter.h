@@ -106,6 +106,7 @@ class Filter {
   Eigen::Matrix<double, 15, 15> pred_Phi_ = Eigen::Matrix<double, 15, 15>::Identity();
   Eigen::Matrix<double, 15, 15> pred_Qd_ = Eigen::Matrix<double, 15, 15>::Zero();
   long long zupt_count_ = 0;
+  TimeNs first_imu_ns_ = -1;
   TimeNs last_zupt_ns_ = 0;
 };
 

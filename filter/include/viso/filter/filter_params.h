@@ -47,6 +47,8 @@ struct ZuptParams {
   double sigma_velocity_mps = 0.005;
   double rate_hz = 10.0;            // at most this many updates per second
   double chi2_probability = 0.95;
+  double delay_s = 0.05;            // applied this long behind the newest IMU sample, so camera
+                                    // clones (t_cam + t_d, t_d > -delay) are never in the past
 
   template <class V>
   void visit(V& v) {
@@ -57,6 +59,7 @@ struct ZuptParams {
     v("sigma_velocity_mps", sigma_velocity_mps, "measurement sigma of v = 0");
     v("rate_hz", rate_hz, "maximum update rate, Hz");
     v("chi2_probability", chi2_probability, "gate probability");
+    v("delay_s", delay_s, "update time behind the newest IMU sample, s");
   }
 };
 

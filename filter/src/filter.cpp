@@ -1,0 +1,192 @@
+#include "viso/filter/filter.h"
+
+#include <stdexcept>
+
+#include "viso/filter/chi2.h"
+#include "viso/filter/imu_propagator.h"
+
+namespace viso::filter {
+namespace {
+
+ImuNoise scaled(const ImuNoise& n, const FilterParams& p) {
+  ImuNoise s = n;
+  s.gyroscope_noise_density *= p.imu_noise_scale;
+  s.accelerometer_noise_density *= p.imu_noise_scale;
+  s.gyroscope_random_walk *= p.imu_bias_walk_scale;
+  s.accelerometer_random_walk *= p.imu_bias_walk_scale;
+  return s;
+}
+
+}  // namespace
+
+Filter::Filter(const FilterParams& params, const ImuNoise& imu_noise)
+    : params_(params), noise_(scaled(imu_noise, params)), buffer_(params.imu_buffer_s),
+      initializer_(params.init) {}
+
+State& Filter::state() {
+  if (!state_) throw std::runtime_error("Filter: not initialised (" + init_status_ + ")");
+  return *state_;
+}
+const State& Filter::state() const {
+  if (!state_) throw std::runtime_error("Filter: not initialised (" + init_status_ + ")");
+  return *state_;
+}
+
+void Filter::initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P) {
+  state_ = std::make_unique<State>(x, P);
+  state_->imu().t_ns = t_ns;
+  state_->check("Filter::initialize");
+  pred_t_ns_ = 0;
+  init_status_ = "initialised";
+}
+
+bool Filter::feed_imu(const ImuSample& s) {
+  if (!buffer_.push(s)) return false;
+  if (first_imu_ns_ < 0) first_imu_ns_ = s.t_ns;
+  if (!state_) {
+    const InitResult r = initializer_.try_initialize(buffer_, first_imu_ns_);
+    init_status_ = r.reason;
+    if (!r.ok) return true;
+    initialize(r.t_ns, r.x, r.P);
+    init_status_ = r.reason;
+  }
+  if (params_.zupt.enabled) try_zupt();
+  predict_output(s);
+  return true;
+}
+
+void Filter::predict_output(const ImuSample& s) {
+  const ImuBlock& imu = state_->imu();
+  if (pred_t_ns_ < imu.t_ns || pred_t_ns_ == 0) {
+    pred_t_ns_ = imu.t_ns;
+    pred_x_ = imu.value;
+    pred_Phi_.setIdentity();
+    pred_Qd_.setZero();
+  }
+  if (s.t_ns > pred_t_ns_) {
+    std::vector<ImuSample> seg;
+    if (buffer_.between(pred_t_ns_, s.t_ns, &seg)) {
+      const PropagationResult r = propagate(pred_x_, pred_x_, seg, gravity_W(), noise_, false);
+      pred_x_ = r.x;
+      pred_Phi_ = r.Phi * pred_Phi_;
+      pred_Qd_ = r.Phi * pred_Qd_ * r.Phi.transpose() + r.Qd;
+      pred_t_ns_ = s.t_ns;
+    }
+  }
+  if (!pose_cb_) return;
+  PoseOutput o;
+  o.t_ns = pred_t_ns_;
+  o.T_WI = pred_x_.T_WI();
+  o.v_IinW = pred_x_.v_IinW;
+  o.w_I = s.gyro_radps - pred_x_.b_g;
+  const Mat15 P = pred_Phi_ * state_->covariance().topLeftCorner<15, 15>() * pred_Phi_.transpose() + pred_Qd_;
+  o.cov = P.topLeftCorner<9, 9>();
+  pose_cb_(o);
+}
+
+bool Filter::propagate_to(TimeNs t_ns) {
+  State& st = state();
+  ImuBlock& imu = st.imu();
+  if (t_ns == imu.t_ns) return true;
+  if (t_ns < imu.t_ns) return false;
+  std::vector<ImuSample> seg;
+  const TimeNs extra = static_cast<TimeNs>(params_.max_extrapolate_s * 1e9);
+  if (!buffer_.between(imu.t_ns, t_ns, &seg, extra)) return false;
+  const PropagationResult r = propagate(imu.value, imu.fej, seg, gravity_W(), noise_, params_.use_fej);
+  st.propagate_imu_covariance(r.Phi, r.Qd);
+  imu.value = r.x;
+  imu.fej = r.x;  // FEJ: the prediction is the first estimate at this time
+  imu.t_ns = t_ns;
+  pred_t_ns_ = 0;
+  return true;
+}
+
+bool Filter::angular_velocity_at(TimeNs t_ns, Vec3* w_I) const {
+  ImuSample s;
+  if (!buffer_.interpolate(t_ns, &s, static_cast<TimeNs>(params_.max_extrapolate_s * 1e9))) return false;
+  *w_I = s.gyro_radps - state().imu().value.b_g;
+  return true;
+}
+
+CloneBlock* Filter::augment_clone(TimeNs t_sensor_ns, const std::string& group, const VectorBlock* td) {
+  const TimeNs t_imu = t_sensor_ns + (td ? static_cast<TimeNs>(std::llround(td->value(0) * 1e9)) : 0);
+  if (clone_at(group, t_sensor_ns)) return nullptr;
+  if (!propagate_to(t_imu)) return nullptr;
+  State& st = state();
+  const ImuBlock& imu = st.imu();
+  auto clone = std::make_unique<CloneBlock>(group + "_" + std::to_string(t_sensor_ns), imu.value.T_WI(),
+                                            t_sensor_ns, t_imu, group);
+  std::vector<const StateBlock*> from = {&imu};
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, td ? 16 : 15);
+  J.block<3, 3>(0, ImuBlock::kTheta).setIdentity();
+  J.block<3, 3>(3, ImuBlock::kP).setIdentity();
+  if (td) {
+    // Clone = pose at t_sensor + t_d: d theta_W / d t_d = R_WI w_I, d p / d t_d = v_W.
+    Vec3 w_I;
+    if (!angular_velocity_at(t_imu, &w_I)) return nullptr;
+    J.block<3, 1>(0, 15) = imu.value.R_WI * w_I;
+    J.block<3, 1>(3, 15) = imu.value.v_IinW;
+    from.push_back(td);
+  }
+  return st.augment(std::move(clone), from, J);
+}
+
+std::vector<CloneBlock*> Filter::clones(const std::string& group) const {
+  std::vector<CloneBlock*> out;
+  if (!state_) return out;
+  for (const auto& b : state_->blocks())
+    if (auto* c = dynamic_cast<CloneBlock*>(b.get()); c && c->group == group) out.push_back(c);
+  return out;
+}
+
+CloneBlock* Filter::clone_at(const std::string& group, TimeNs t_sensor_ns) const {
+  if (!state_) return nullptr;
+  for (const auto& b : state_->blocks())
+    if (auto* c = dynamic_cast<CloneBlock*>(b.get()); c && c->group == group && c->t_sensor_ns == t_sensor_ns)
+      return c;
+  return nullptr;
+}
+
+UpdateResult Filter::update(const LinearSystem& ls, double chi2_limit) {
+  return state().update(ls, chi2_limit, params_.joseph_update);
+}
+
+void Filter::marginalize(const StateBlock* block) { state().marginalize(block); }
+
+void Filter::try_zupt() {
+  const ZuptParams& z = params_.zupt;
+  const TimeNs t_new = buffer_.newest_ns();
+  const TimeNs t_upd = t_new - static_cast<TimeNs>(z.delay_s * 1e9);
+  if (t_upd <= state_->imu().t_ns) return;
+  if (z.rate_hz > 0 && t_upd - last_zupt_ns_ < static_cast<TimeNs>(1e9 / z.rate_hz)) return;
+  // Still detector over [t_new - window, t_new] (same statistics as the initialiser).
+  const TimeNs t0 = t_new - static_cast<TimeNs>(z.window_s * 1e9);
+  if (buffer_.oldest_ns() > t0) return;
+  Vec3 sa = Vec3::Zero(), sg = Vec3::Zero(), sa2 = Vec3::Zero(), sg2 = Vec3::Zero();
+  int n = 0;
+  for (auto it = buffer_.samples().rbegin(); it != buffer_.samples().rend() && it->t_ns >= t0; ++it) {
+    sa += it->accel_mps2;
+    sg += it->gyro_radps;
+    sa2 += it->accel_mps2.cwiseProduct(it->accel_mps2);
+    sg2 += it->gyro_radps.cwiseProduct(it->gyro_radps);
+    ++n;
+  }
+  if (n < 5) return;
+  const Vec3 am = sa / n, gm = sg / n;
+  const double a_std = (sa2 / n - am.cwiseProduct(am)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
+  const double g_std = (sg2 / n - gm.cwiseProduct(gm)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
+  if (a_std > z.max_accel_std || g_std > z.max_gyro_std) return;
+  if (!propagate_to(t_upd)) return;
+  last_zupt_ns_ = t_upd;
+  // Measurement v_IinW = 0: H = [0 0 I 0 0], r = 0 - v.
+  LinearSystem ls;
+  ls.blocks = {&state_->imu()};
+  ls.H = Eigen::MatrixXd::Zero(3, 15);
+  ls.H.block<3, 3>(0, ImuBlock::kV).setIdentity();
+  ls.r = -state_->imu().value.v_IinW;
+  ls.noise_var = z.sigma_velocity_mps * z.sigma_velocity_mps;
+  const UpdateResult r = update(ls, chi2_quantile(z.chi2_probability, 3));
+  if (r.applied) ++zupt_count_;
+}
+
+}  // namespace viso::filter
