@@ -1,0 +1,84 @@
+#pragma once
+// Tunables of the stereo front-end (StereoFrontend). Defaults are for 752x480 underwater stereo
+// at 20 Hz (EuRoC-sized images); every field is listed once in visit() (core/config.h).
+#include <cstdint>
+
+namespace viso::vision {
+
+struct StereoFrontendParams {
+  // Contrast normalisation (CLAHE) of both images before anything else.
+  bool use_clahe = true;
+  double clahe_clip_limit = 2.0;
+  int clahe_tiles_x = 8;
+  int clahe_tiles_y = 6;
+
+  // Grid-bucketed FAST detection: at most ceil(max_features / cells) features per cell.
+  int grid_cols = 8;
+  int grid_rows = 5;
+  int max_features = 180;
+  double min_distance_px = 15.0;
+  int fast_threshold = 20;
+  int fast_threshold_min = 7;  // retried in cells where fast_threshold finds nothing
+  int border_px = 8;           // no features closer than this to the image edge
+  double redetect_ratio = 0.95;  // detect only when tracks < redetect_ratio * max_features
+
+  // Pyramidal KLT, shared pyramids for temporal and stereo tracking.
+  int klt_window_px = 15;
+  int klt_levels = 3;  // pyramid levels above the full image
+  int klt_iterations = 20;
+  double klt_epsilon = 0.03;
+  double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
+  bool stereo_fb_check = true;   // also check left->right matches forward-backward
+
+  // Stereo matching (cam0 -> cam1) checked against the calibrated extrinsic.
+  double stereo_epipolar_px = 1.0;  // distance to the epipolar line in cam1, px
+  double stereo_min_depth_m = 0.1;
+  double stereo_max_depth_m = 40.0;
+  double stereo_init_depth_m = 3.0;  // disparity seed when no stereo depth is known yet
+
+  // Temporal outlier rejection: 2-point RANSAC on the translation direction (rotation from the IMU).
+  bool use_ransac = true;
+  double ransac_threshold_px = 1.0;  // distance to the epipolar line in the current image
+  double ransac_confidence = 0.995;
+  int ransac_max_iterations = 200;
+  int ransac_min_tracks = 8;  // fewer temporal tracks: no RANSAC, all are kept
+  std::uint32_t rng_seed = 42;
+
+  // Track database.
+  int max_track_length = 0;  // observations kept per track in the database (0: unlimited)
+
+  template <class V>
+  void visit(V& v) {
+    v("use_clahe", use_clahe, "contrast-limited adaptive histogram equalisation of both images");
+    v("clahe_clip_limit", clahe_clip_limit, "CLAHE clip limit");
+    v("clahe_tiles_x", clahe_tiles_x, "CLAHE tiles across");
+    v("clahe_tiles_y", clahe_tiles_y, "CLAHE tiles down");
+    v("grid_cols", grid_cols, "detection grid columns");
+    v("grid_rows", grid_rows, "detection grid rows");
+    v("max_features", max_features, "features tracked at most");
+    v("min_distance_px", min_distance_px, "minimum distance between features, px");
+    v("fast_threshold", fast_threshold, "FAST intensity threshold");
+    v("fast_threshold_min", fast_threshold_min, "FAST threshold retried in empty cells");
+    v("border_px", border_px, "no features closer than this to the border, px");
+    v("redetect_ratio", redetect_ratio, "detect new corners when tracks < ratio * max_features");
+    v("klt_window_px", klt_window_px, "KLT window side, px");
+    v("klt_levels", klt_levels, "KLT pyramid levels above full resolution");
+    v("klt_iterations", klt_iterations, "KLT iterations per level");
+    v("klt_epsilon", klt_epsilon, "KLT convergence step, px");
+    v("fb_threshold_px", fb_threshold_px, "forward-backward check limit, px");
+    v("stereo_fb_check", stereo_fb_check, "forward-backward check of stereo matches too");
+    v("stereo_epipolar_px", stereo_epipolar_px, "stereo epipolar distance limit, px");
+    v("stereo_min_depth_m", stereo_min_depth_m, "stereo depth accepted from, m");
+    v("stereo_max_depth_m", stereo_max_depth_m, "stereo depth accepted up to, m");
+    v("stereo_init_depth_m", stereo_init_depth_m, "depth assumed to seed a new stereo match, m");
+    v("use_ransac", use_ransac, "temporal 2-point RANSAC with the IMU rotation prior");
+    v("ransac_threshold_px", ransac_threshold_px, "RANSAC epipolar distance limit, px");
+    v("ransac_confidence", ransac_confidence, "RANSAC success probability");
+    v("ransac_max_iterations", ransac_max_iterations, "RANSAC iterations at most");
+    v("ransac_min_tracks", ransac_min_tracks, "temporal tracks needed to run RANSAC");
+    v("rng_seed", rng_seed, "RANSAC random seed (runs are reproducible)");
+    v("max_track_length", max_track_length, "observations kept per track (0: unlimited)");
+  }
+};
+
+}  // namespace viso::vision

@@ -1,0 +1,117 @@
+#pragma once
+// Stereo visual front-end for underwater images (issue 4, vision/):
+//   CLAHE contrast normalisation of both images -> image pyramids (built once per image and shared
+//   by temporal and stereo tracking) -> temporal pyramidal KLT of cam0 (k-1 -> k), seeded by the
+//   IMU rotation prior, with a forward-backward check -> 2-point RANSAC on the translation
+//   direction with that rotation (two_point_ransac.h) -> grid pruning and grid-bucketed FAST
+//   detection in cells below their cap -> cam0 -> cam1 KLT of every feature (re-matched each frame,
+//   seeded by the previous disparity or an assumed depth) with a forward-backward and an
+//   epipolar check on undistorted coordinates -> FrameTracks + the track database.
+//
+// Per frame:
+//   vision::StereoFrontend fe(params, rig_calibration);
+//   FrameTracks tr = fe.process(frame, R_C0prev_C0cur);
+// where R_C0prev_C0cur = R_C(k-1)C(k) is the rotation of the LEFT camera between the previous
+// and this frame (maps vectors in C(k) into C(k-1)), e.g. from the gyro integral
+// R_CI * R_I(k-1)I(k) * R_IC; pass identity when unknown. cam1 needs no prior (re-matched).
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <cstdint>
+#include <vector>
+
+#include "viso/core/calibration.h"
+#include "viso/core/messages.h"
+#include "viso/vision/feature_database.h"
+#include "viso/vision/feature_track.h"
+#include "viso/vision/frontend_params.h"
+#include "viso/vision/grid_detector.h"
+#include "viso/vision/stereo_rig.h"
+#include "viso/vision/two_point_ransac.h"
+
+namespace viso::vision {
+
+// Wall-clock time of the last process() call per stage, ms.
+struct FrontendTimings {
+  double preprocess_ms = 0;  // grey conversion, CLAHE, pyramids
+  double temporal_ms = 0;    // KLT k-1 -> k with forward-backward check
+  double ransac_ms = 0;
+  double detect_ms = 0;      // grid pruning and FAST
+  double stereo_ms = 0;      // KLT cam0 -> cam1 with checks
+  double total_ms = 0;
+};
+
+class StereoFrontend {
+ public:
+  StereoFrontend(const StereoFrontendParams& params, const StereoRig& rig);
+  // Throws InputError when the calibration lacks cam0 or cam1.
+  StereoFrontend(const StereoFrontendParams& params, const RigCalibration& calib);
+
+  // Tracks one stereo frame. Throws InputError for a missing, non-8-bit or wrongly sized image.
+  FrameTracks process(const StereoFrame& frame,
+                      const Eigen::Matrix3d& R_C0prev_C0cur = Eigen::Matrix3d::Identity());
+  // Same, writing into *out (its vectors' capacity is reused).
+  void process(const StereoFrame& frame, const Eigen::Matrix3d& R_C0prev_C0cur, FrameTracks* out);
+
+  // Ends every track (reported lost by the next process() call), e.g. after a data gap.
+  void reset();
+
+  const FeatureDatabase& database() const { return db_; }
+  const FrontendTimings& last_timings() const { return timings_; }
+  const StereoRig& rig() const { return rig_; }
+  const StereoFrontendParams& params() const { return p_; }
+  // The contrast-normalised left image of the last frame (for plots and map colouring).
+  const cv::Mat& last_left_grey() const { return prev_left_; }
+
+ private:
+  // One set of live tracks (parallel arrays) in one frame.
+  struct Tracks {
+    std::vector<std::uint64_t> id;
+    std::vector<cv::Point2f> px;          // cam0 distorted pixel
+    std::vector<Eigen::Vector2d> xy;      // cam0 normalised undistorted
+    std::vector<int> age;                 // frames tracked
+    std::vector<std::uint8_t> has_right;
+    std::vector<cv::Point2f> px_right;    // cam1 pixel (seed before matching, match after)
+    std::vector<Eigen::Vector2d> xy_right;
+    std::vector<double> depth_m;          // cam0 depth from stereo, NaN when unknown
+    void clear();
+    void push(std::uint64_t id, const cv::Point2f& px, const Eigen::Vector2d& xy, int age,
+              bool has_seed, const cv::Point2f& seed, double depth_m);
+    size_t size() const { return id.size(); }
+  };
+
+  void preprocess(const cv::Mat& in, const std::string& path, cv::Mat* grey);
+  void track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out);
+  void prune_and_detect();
+  void match_stereo();
+  double median_depth();
+
+  StereoFrontendParams p_;
+  StereoRig rig_;
+  GridDetector grid_;
+  TwoPointRansac ransac_;
+  FeatureDatabase db_;
+  cv::Ptr<cv::CLAHE> clahe_;
+  cv::Size win_;
+  cv::TermCriteria criteria_;
+  std::uint64_t next_id_ = 1;
+  bool have_prev_ = false;
+  bool last_t_ns_set_ = false;
+  TimeNs last_t_ns_ = 0;
+  std::vector<std::uint64_t> pending_lost_;  // ended by reset(), reported by the next frame
+  FrontendTimings timings_;
+
+  cv::Mat grey_tmp_, prev_left_, cur_left_, cur_right_;
+  std::vector<cv::Mat> prev_pyr_, cur_pyr_, right_pyr_;
+  Tracks prev_, cur_;
+  // Scratch buffers reused every frame.
+  std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, new_pts_;
+  std::vector<std::uint8_t> status_, status_back_, mask_;
+  std::vector<float> err_;
+  std::vector<int> order_, src_index_;
+  std::vector<Eigen::Vector2d> xy_prev_, xy_cur_;
+  std::vector<double> depths_;
+  std::vector<std::uint8_t> seen_;
+};
+
+}  // namespace viso::vision

@@ -1,0 +1,161 @@
+#include "viso/vision/stereo_frontend.h"
+
+#include <opencv2/video/tracking.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "viso/core/csv.h"
+
+namespace viso::vision {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+}  // namespace
+
+void StereoFrontend::Tracks::clear() {
+  id.clear();
+  px.clear();
+  xy.clear();
+  age.clear();
+  has_right.clear();
+  px_right.clear();
+  xy_right.clear();
+  depth_m.clear();
+}
+
+void StereoFrontend::Tracks::push(std::uint64_t i, const cv::Point2f& p, const Eigen::Vector2d& x,
+                                  int a, bool has_seed, const cv::Point2f& seed, double d) {
+  id.push_back(i);
+  px.push_back(p);
+  xy.push_back(x);
+  age.push_back(a);
+  has_right.push_back(has_seed);
+  px_right.push_back(seed);
+  xy_right.emplace_back(Eigen::Vector2d::Zero());
+  depth_m.push_back(d);
+}
+
+StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const RigCalibration& calib)
+    : StereoFrontend(params, StereoRig::from_calibration(calib)) {}
+
+StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const StereoRig& rig)
+    : p_(params),
+      rig_(rig),
+      grid_(params, rig.cam0().width, rig.cam0().height),
+      ransac_(params.rng_seed),
+      db_(params.max_track_length > 0 ? static_cast<size_t>(params.max_track_length) : 0),
+      win_(params.klt_window_px, params.klt_window_px),
+      criteria_(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, params.klt_iterations,
+                params.klt_epsilon) {
+  if (params.klt_window_px < 5 || params.klt_levels < 0 || params.klt_iterations < 1)
+    throw InputError("stereo front-end: klt_window_px >= 5, klt_levels >= 0, klt_iterations >= 1");
+  if (params.clahe_tiles_x < 1 || params.clahe_tiles_y < 1 || params.clahe_clip_limit <= 0)
+    throw InputError("stereo front-end: CLAHE tiles and clip limit must be positive");
+  clahe_ = cv::createCLAHE(params.clahe_clip_limit, cv::Size(params.clahe_tiles_x, params.clahe_tiles_y));
+}
+
+void StereoFrontend::reset() {
+  pending_lost_.insert(pending_lost_.end(), prev_.id.begin(), prev_.id.end());
+  prev_.clear();
+  have_prev_ = false;
+}
+
+void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, cv::Mat* grey) {
+  const CameraIntrinsics& cam = rig_.cam0();
+  const std::string what = path.empty() ? std::string("stereo frame image") : path;
+  if (in.empty()) throw InputError(what + ": image is missing or empty");
+  if (in.depth() != CV_8U || (in.channels() != 1 && in.channels() != 3 && in.channels() != 4))
+    throw InputError(what + ": expected an 8-bit grey or BGR image");
+  if (in.cols != cam.width || in.rows != cam.height)
+    throw InputError(what + ": image is " + std::to_string(in.cols) + "x" + std::to_string(in.rows) +
+                     " but the calibration says " + std::to_string(cam.width) + "x" +
+                     std::to_string(cam.height));
+  const cv::Mat* g = &in;
+  if (in.channels() != 1) {
+    cv::cvtColor(in, grey_tmp_, in.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+    g = &grey_tmp_;
+  }
+  if (p_.use_clahe) clahe_->apply(*g, *grey);
+  else g->copyTo(*grey);
+}
+
+FrameTracks StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_C0prev_C0cur) {
+  FrameTracks out;
+  process(frame, R_C0prev_C0cur, &out);
+  return out;
+}
+
+void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_C0prev_C0cur,
+                             FrameTracks* out) {
+  const auto t_start = Clock::now();
+  if (!R_C0prev_C0cur.allFinite() ||
+      (R_C0prev_C0cur.transpose() * R_C0prev_C0cur - Eigen::Matrix3d::Identity()).norm() > 1e-6)
+    throw InputError("stereo front-end: the rotation prior is not a rotation matrix");
+  if (last_t_ns_set_ && frame.t_ns <= last_t_ns_)
+    throw InputError("stereo front-end: frame time " + std::to_string(frame.t_ns) +
+                     " ns does not increase (previous " + std::to_string(last_t_ns_) + " ns)");
+  out->t_ns = frame.t_ns;
+  out->observations.clear();
+  out->lost_ids.clear();
+  out->num_detected = out->num_tracked = out->num_rejected = 0;
+
+  auto t0 = Clock::now();
+  preprocess(frame.left, frame.left_path, &cur_left_);  // throws before any state changes
+  preprocess(frame.right, frame.right_path, &cur_right_);
+  db_.begin_frame();
+  cv::buildOpticalFlowPyramid(cur_left_, cur_pyr_, win_, p_.klt_levels, true);
+  cv::buildOpticalFlowPyramid(cur_right_, right_pyr_, win_, p_.klt_levels, p_.stereo_fb_check);
+  timings_.preprocess_ms = ms_since(t0);
+
+  cur_.clear();
+  track_temporal(R_C0prev_C0cur, out);  // fills cur_ with the surviving tracks
+
+  t0 = Clock::now();
+  const size_t n_tracked = cur_.size();
+  prune_and_detect();
+  out->num_detected = static_cast<int>(cur_.size() - std::min(cur_.size(), n_tracked));
+  timings_.detect_ms = ms_since(t0);
+
+  t0 = Clock::now();
+  match_stereo();
+  timings_.stereo_ms = ms_since(t0);
+
+  // Output, database, lost tracks.
+  out->observations.reserve(cur_.size());
+  for (size_t i = 0; i < cur_.size(); ++i) {
+    FeatureObservation o;
+    o.id = cur_.id[i];
+    o.xy_left = cur_.xy[i];
+    o.has_right = cur_.has_right[i] != 0;
+    if (o.has_right) o.xy_right = cur_.xy_right[i];
+    o.px_left = Eigen::Vector2f(cur_.px[i].x, cur_.px[i].y);
+    out->observations.push_back(o);
+    db_.add(frame.t_ns, o);
+    if (cur_.age[i] > 1) ++out->num_tracked;
+  }
+  // Tracks of the previous frame (or ended by reset()) absent from this one ended here.
+  pending_lost_.insert(pending_lost_.end(), prev_.id.begin(), prev_.id.end());
+  for (std::uint64_t id : pending_lost_) {
+    const FeatureTrack* tr = db_.find(id);
+    if (tr && !tr->t_ns.empty() && tr->t_ns.back() != frame.t_ns) {
+      db_.mark_lost(id);
+      out->lost_ids.push_back(id);
+    }
+  }
+  pending_lost_.clear();
+  std::swap(prev_, cur_);
+  std::swap(prev_pyr_, cur_pyr_);
+  std::swap(prev_left_, cur_left_);
+  have_prev_ = true;
+  last_t_ns_ = frame.t_ns;
+  last_t_ns_set_ = true;
+  timings_.total_ms = ms_since(t_start);
+}
+
+}  // namespace viso::vision

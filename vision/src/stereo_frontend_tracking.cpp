@@ -1,0 +1,187 @@
+// StereoFrontend stages: temporal KLT + RANSAC, grid pruning + detection, stereo matching.
+#include <opencv2/video/tracking.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "viso/vision/stereo_frontend.h"
+
+namespace viso::vision {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool inside(const CameraIntrinsics& cam, const cv::Point2f& px, double border) {
+  return std::isfinite(px.x) && std::isfinite(px.y) &&
+         cam.in_image(Eigen::Vector2d(px.x, px.y), border);
+}
+Eigen::Vector2d undistort(const CameraIntrinsics& cam, const cv::Point2f& px) {
+  return cam.undistort(Eigen::Vector2d(px.x, px.y));
+}
+float dist2(const cv::Point2f& a, const cv::Point2f& b) {
+  const cv::Point2f d = a - b;
+  return d.x * d.x + d.y * d.y;
+}
+
+}  // namespace
+
+void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out) {
+  timings_.temporal_ms = timings_.ransac_ms = 0;
+  if (!have_prev_ || prev_.size() == 0) return;
+  const auto t0 = Clock::now();
+  const CameraIntrinsics& cam = rig_.cam0();
+  const size_t n = prev_.size();
+  // Seed each feature where the rotation alone moves it (infinite depth): the bearing in C(k)
+  // is R_C(k)C(k-1) [xy; 1] = R_prev_cur^T [xy; 1].
+  const Eigen::Matrix3d R_cur_prev = R_prev_cur.transpose();
+  pts_a_ = prev_.px;
+  pts_b_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d b = R_cur_prev * prev_.xy[i].homogeneous();
+    Eigen::Vector2d px;
+    if (b.z() > 1e-3 && cam.in_image(px = cam.distort_project(b.head<2>() / b.z()), 0.0))
+      pts_b_[i] = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
+    else
+      pts_b_[i] = pts_a_[i];
+  }
+  cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, pts_a_, pts_b_, status_, err_, win_, p_.klt_levels,
+                           criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  // Forward-backward: track the result back to k-1 and require it to land where it started.
+  pts_c_ = pts_a_;
+  cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
+                           p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
+  src_index_.clear();
+  xy_prev_.clear();
+  xy_cur_.clear();
+  for (size_t i = 0; i < n; ++i) {
+    if (!status_[i] || !inside(cam, pts_b_[i], p_.border_px * 0.5)) continue;  // lost
+    if (!status_back_[i] || dist2(pts_c_[i], pts_a_[i]) > fb2) {
+      ++out->num_rejected;
+      continue;
+    }
+    src_index_.push_back(static_cast<int>(i));
+    xy_prev_.push_back(prev_.xy[i]);
+    xy_cur_.push_back(undistort(cam, pts_b_[i]));
+  }
+  timings_.temporal_ms = ms_since(t0);
+
+  const auto t1 = Clock::now();
+  mask_.assign(src_index_.size(), 1);
+  if (p_.use_ransac && static_cast<int>(src_index_.size()) >= p_.ransac_min_tracks)
+    ransac_.run(xy_prev_, xy_cur_, R_prev_cur, p_.ransac_threshold_px, 0.5 * (cam.fu + cam.fv),
+                p_.ransac_confidence, p_.ransac_max_iterations, &mask_);
+  for (size_t k = 0; k < src_index_.size(); ++k) {
+    if (!mask_[k]) {
+      ++out->num_rejected;
+      continue;
+    }
+    const int i = src_index_[k];
+    // Seed of the right match: the previous right pixel moved like the left one.
+    const cv::Point2f seed = prev_.px_right[i] + (pts_b_[i] - pts_a_[i]);
+    cur_.push(prev_.id[i], pts_b_[i], xy_cur_[k], prev_.age[i] + 1, prev_.has_right[i] != 0, seed,
+              prev_.depth_m[i]);
+  }
+  timings_.ransac_ms = ms_since(t1);
+}
+
+void StereoFrontend::prune_and_detect() {
+  const CameraIntrinsics& cam = rig_.cam0();
+  // Thin the tracks to the grid's cap and minimum distance, oldest first (ties: older id).
+  order_.resize(cur_.size());
+  std::iota(order_.begin(), order_.end(), 0);
+  std::sort(order_.begin(), order_.end(), [&](int a, int b) {
+    return cur_.age[a] != cur_.age[b] ? cur_.age[a] > cur_.age[b] : cur_.id[a] < cur_.id[b];
+  });
+  grid_.prune(cur_.px, order_, &mask_);
+  size_t w = 0;
+  for (size_t i = 0; i < cur_.size(); ++i) {
+    if (!mask_[i]) continue;  // dropped: reported lost since it is absent from this frame
+    if (w != i) {
+      cur_.id[w] = cur_.id[i];
+      cur_.px[w] = cur_.px[i];
+      cur_.xy[w] = cur_.xy[i];
+      cur_.age[w] = cur_.age[i];
+      cur_.has_right[w] = cur_.has_right[i];
+      cur_.px_right[w] = cur_.px_right[i];
+      cur_.xy_right[w] = cur_.xy_right[i];
+      cur_.depth_m[w] = cur_.depth_m[i];
+    }
+    ++w;
+  }
+  cur_.id.resize(w);
+  cur_.px.resize(w);
+  cur_.xy.resize(w);
+  cur_.age.resize(w);
+  cur_.has_right.resize(w);
+  cur_.px_right.resize(w);
+  cur_.xy_right.resize(w);
+  cur_.depth_m.resize(w);
+
+  if (static_cast<double>(w) >= p_.redetect_ratio * p_.max_features) return;
+  new_pts_.clear();
+  grid_.detect(cur_left_, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);
+  for (const cv::Point2f& q : new_pts_)
+    cur_.push(next_id_++, q, undistort(cam, q), 1, false, q, kNaN);
+}
+
+double StereoFrontend::median_depth() {
+  depths_.clear();
+  for (double d : prev_.depth_m)
+    if (std::isfinite(d)) depths_.push_back(d);
+  if (depths_.size() < 3) return p_.stereo_init_depth_m;
+  auto mid = depths_.begin() + depths_.size() / 2;
+  std::nth_element(depths_.begin(), mid, depths_.end());
+  return *mid;
+}
+
+void StereoFrontend::match_stereo() {
+  const CameraIntrinsics& cam1 = rig_.cam1();
+  const size_t n = cur_.size();
+  if (n == 0) return;
+  const double d_guess = median_depth();
+  // Seeds: the moved previous match, else the point at a guessed depth projected into cam1
+  // (the calibrated extrinsic, so a non-rectified rig is seeded right too).
+  pts_b_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    cv::Point2f seed = cur_.px_right[i];
+    if (!cur_.has_right[i] || !inside(cam1, seed, 0.0)) {
+      const double d = std::isfinite(cur_.depth_m[i]) ? cur_.depth_m[i] : d_guess;
+      Eigen::Vector2d px1;
+      seed = cur_.px[i];
+      if (rig_.project_right(cur_.xy[i], d, &px1) && cam1.in_image(px1, 0.0))
+        seed = cv::Point2f(static_cast<float>(px1.x()), static_cast<float>(px1.y()));
+    }
+    pts_b_[i] = seed;
+  }
+  cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, cur_.px, pts_b_, status_, err_, win_, p_.klt_levels,
+                           criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (p_.stereo_fb_check) {
+    pts_c_ = cur_.px;
+    cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
+                             p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  }
+  const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
+  for (size_t i = 0; i < n; ++i) {
+    cur_.has_right[i] = 0;
+    cur_.depth_m[i] = kNaN;
+    if (!status_[i] || !inside(cam1, pts_b_[i], p_.border_px * 0.5)) continue;
+    if (p_.stereo_fb_check && (!status_back_[i] || dist2(pts_c_[i], cur_.px[i]) > fb2)) continue;
+    const Eigen::Vector2d xy1 = undistort(cam1, pts_b_[i]);
+    if (rig_.epipolar_error_px(cur_.xy[i], xy1) > p_.stereo_epipolar_px) continue;
+    const double d = rig_.stereo_depth(cur_.xy[i], xy1);
+    if (!(d >= p_.stereo_min_depth_m && d <= p_.stereo_max_depth_m)) continue;
+    cur_.has_right[i] = 1;
+    cur_.px_right[i] = pts_b_[i];
+    cur_.xy_right[i] = xy1;
+    cur_.depth_m[i] = d;
+  }
+}
+
+}  // namespace viso::vision

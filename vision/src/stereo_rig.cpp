@@ -1,0 +1,45 @@
+#include "viso/vision/stereo_rig.h"
+
+#include <cmath>
+#include <limits>
+
+#include "viso/core/csv.h"
+
+namespace viso::vision {
+
+StereoRig::StereoRig(const CameraIntrinsics& cam0, const CameraIntrinsics& cam1,
+                     const Pose& T_BC0, const Pose& T_BC1)
+    : cam0_(cam0), cam1_(cam1), T_BC0_(T_BC0), T_C1C0_(T_BC1.inverse() * T_BC0) {
+  E_ = skew(T_C1C0_.p) * T_C1C0_.R;
+}
+
+StereoRig StereoRig::from_calibration(const RigCalibration& rig) {
+  if (!rig.cam0 || !rig.cam0->camera)
+    throw InputError("stereo front-end: the rig calibration has no cam0 intrinsics");
+  if (!rig.cam1 || !rig.cam1->camera)
+    throw InputError("stereo front-end: the rig calibration has no cam1 intrinsics");
+  return StereoRig(*rig.cam0->camera, *rig.cam1->camera, rig.cam0->T_BS, rig.cam1->T_BS);
+}
+
+double StereoRig::epipolar_error_px(const Eigen::Vector2d& xy0, const Eigen::Vector2d& xy1) const {
+  const Eigen::Vector3d l = E_ * xy0.homogeneous();
+  const double n = std::hypot(l.x(), l.y());
+  if (n < 1e-12) return 0.0;  // xy0 on the baseline: every xy1 is on its (degenerate) line
+  return std::abs(xy1.homogeneous().dot(l)) / n * 0.5 * (cam1_.fu + cam1_.fv);
+}
+
+double StereoRig::stereo_depth(const Eigen::Vector2d& xy0, const Eigen::Vector2d& xy1) const {
+  const Eigen::Vector3d f1 = xy1.homogeneous();
+  const Eigen::Vector3d a = f1.cross(T_C1C0_.R * xy0.homogeneous());
+  const Eigen::Vector3d c = f1.cross(T_C1C0_.p);
+  const double aa = a.squaredNorm();
+  if (aa < 1e-14) return std::numeric_limits<double>::quiet_NaN();
+  return -a.dot(c) / aa;
+}
+
+bool StereoRig::project_right(const Eigen::Vector2d& xy0, double depth_m,
+                              Eigen::Vector2d* px1) const {
+  return cam1_.project(T_C1C0_ * (depth_m * xy0.homogeneous()), px1);
+}
+
+}  // namespace viso::vision
