@@ -1,0 +1,51 @@
+#pragma once
+// Voxel surface features of a sonar scan (paper III-C.1): partition the scan into voxels; for each
+// occupied voxel gather the points inside it and in its 26 neighbours; keep the voxel when that
+// neighbourhood holds more than a threshold of points. The feature is the mean of the voxel's
+// points, its descriptor the PCA normal of the neighbourhood (eigenvector of the smallest
+// eigenvalue), with the planarity (l2 - l3) / l1 (l1 >= l2 >= l3 the eigenvalues).
+#include <Eigen/Core>
+#include <vector>
+
+#include "viso/core/messages.h"
+
+namespace viso::sonar {
+
+struct SurfaceFeatureParams {
+  double voxel_m = 0.25;          // voxel edge [m]
+  int min_neighborhood_points = 12;  // kept when the 27 voxels hold more than this many points
+  int min_voxel_points = 2;       // and the voxel itself at least this many
+  double min_planarity = 0.3;     // and the neighbourhood is at least this planar
+  // Sonar point noise, for the feature covariance (sonar_noise_covariance).
+  double range_sigma_m = 0.02;
+  double bearing_sigma_rad = 0.004;
+
+  template <class V>
+  void visit(V& v) {
+    v("voxel_m", voxel_m, "voxel edge of the surface features [m]");
+    v("min_neighborhood_points", min_neighborhood_points, "points needed in voxel + 26 neighbours");
+    v("min_voxel_points", min_voxel_points, "points needed in the voxel itself");
+    v("min_planarity", min_planarity, "minimum planarity (l2 - l3) / l1 of the neighbourhood");
+    v("range_sigma_m", range_sigma_m, "sonar range noise, 1 sigma [m]");
+    v("bearing_sigma_rad", bearing_sigma_rad, "sonar bearing noise, 1 sigma [rad]");
+  }
+};
+
+struct SurfaceFeature {
+  Eigen::Vector3d p_So = Eigen::Vector3d::Zero();  // mean of the voxel's points, sonar frame [m]
+  Eigen::Vector3d n_So = Eigen::Vector3d::UnitX();  // unit PCA normal, oriented towards the sonar
+  double planarity = 0.0;                           // (l2 - l3) / l1 of the neighbourhood
+  Eigen::Matrix3d cov_So = Eigen::Matrix3d::Zero();  // covariance of p_So [m^2] (noise + spread)
+  int num_voxel_points = 0;
+  int num_neighborhood_points = 0;
+};
+
+// Covariance of one sonar return at p_So: range noise along the beam, bearing noise across it.
+Eigen::Matrix3d sonar_noise_covariance(const Eigen::Vector3d& p_So, double range_sigma_m,
+                                       double bearing_sigma_rad);
+
+// Surface features of a (preprocessed) scan.
+std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Vector3f>& points_So_m,
+                                                     const SurfaceFeatureParams& params);
+
+}  // namespace viso::sonar

@@ -1,0 +1,88 @@
+#include "viso/sonar/surface_features.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "viso/sonar/voxel_grid.h"
+
+namespace viso::sonar {
+
+Eigen::Matrix3d sonar_noise_covariance(const Eigen::Vector3d& p_So, double range_sigma_m,
+                                       double bearing_sigma_rad) {
+  const double r = p_So.norm();
+  if (r < 1e-9) return Eigen::Matrix3d::Identity() * range_sigma_m * range_sigma_m;
+  const Eigen::Vector3d u = p_So / r;
+  const Eigen::Matrix3d uu = u * u.transpose();
+  const double s_across = r * bearing_sigma_rad;
+  return range_sigma_m * range_sigma_m * uu +
+         s_across * s_across * (Eigen::Matrix3d::Identity() - uu);
+}
+
+std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Vector3f>& pts,
+                                                     const SurfaceFeatureParams& prm) {
+  std::vector<SurfaceFeature> out;
+  if (pts.empty() || !(prm.voxel_m > 0.0)) return out;
+  const VoxelGrid grid(pts, prm.voxel_m);
+  const auto& cells = grid.cells();
+  const auto& order = grid.order();
+  out.reserve(cells.size() / 2);
+  int nb[27];
+  for (const VoxelGrid::Cell& cell : cells) {
+    const int n_voxel = static_cast<int>(cell.end - cell.begin);
+    if (n_voxel < prm.min_voxel_points) continue;
+    int n_nb = 0, count = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const int c = grid.find(cell.key + Eigen::Vector3i(dx, dy, dz));
+          if (c < 0) continue;
+          nb[n_nb++] = c;
+          count += static_cast<int>(cells[c].end - cells[c].begin);
+        }
+    if (count <= prm.min_neighborhood_points) continue;
+
+    // Neighbourhood mean and scatter, centred on the voxel's first point for precision.
+    const Eigen::Vector3d o = pts[order[cell.begin]].cast<double>();
+    Eigen::Vector3d s1 = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d s2 = Eigen::Matrix3d::Zero();
+    for (int k = 0; k < n_nb; ++k)
+      for (std::uint32_t j = cells[nb[k]].begin; j < cells[nb[k]].end; ++j) {
+        const Eigen::Vector3d d = pts[order[j]].cast<double>() - o;
+        s1 += d;
+        s2.noalias() += d * d.transpose();
+      }
+    const Eigen::Vector3d mean_nb = s1 / count;
+    const Eigen::Matrix3d cov_nb = s2 / count - mean_nb * mean_nb.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov_nb);
+    const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);  // ascending: l3, l2, l1
+    if (!(ev(2) > 0.0)) continue;
+    const double planarity = (ev(1) - ev(0)) / ev(2);
+    if (planarity < prm.min_planarity) continue;
+
+    // The voxel's own points: the feature position and its spread.
+    Eigen::Vector3d v1 = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d v2 = Eigen::Matrix3d::Zero();
+    for (std::uint32_t j = cell.begin; j < cell.end; ++j) {
+      const Eigen::Vector3d d = pts[order[j]].cast<double>() - o;
+      v1 += d;
+      v2.noalias() += d * d.transpose();
+    }
+    const Eigen::Vector3d mean_v = v1 / n_voxel;
+    SurfaceFeature f;
+    f.p_So = o + mean_v;
+    f.n_So = es.eigenvectors().col(0).normalized();
+    if (f.n_So.dot(f.p_So) > 0.0) f.n_So = -f.n_So;  // towards the sonar origin
+    f.planarity = planarity;
+    // Where the voxel cuts the surface differs between scans, so the spread of its points is
+    // part of the uncertainty of the mean (mostly tangential on a plane); the sensor noise
+    // averages over the voxel's points.
+    const Eigen::Matrix3d spread = v2 / n_voxel - mean_v * mean_v.transpose();
+    f.cov_So = spread + sonar_noise_covariance(f.p_So, prm.range_sigma_m, prm.bearing_sigma_rad) / n_voxel;
+    f.num_voxel_points = n_voxel;
+    f.num_neighborhood_points = count;
+    out.push_back(f);
+  }
+  return out;
+}
+
+}  // namespace viso::sonar

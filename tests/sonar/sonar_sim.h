@@ -1,0 +1,130 @@
+#pragma once
+// Test-only ray-cast simulator of a Sonar 3D-15-like imaging sonar in a scene of analytic planes,
+// vertical cylinders and spheres, with ground truth (hit primitive, surface normal).
+#include <Eigen/Core>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "viso/core/geometry.h"
+#include "viso/core/messages.h"
+#include "viso/sonar/sonar_file.h"
+
+namespace viso::sonar::testing {
+
+struct Plane {  // points x with n . x = d (n unit, world frame)
+  Eigen::Vector3d n;
+  double d;
+};
+struct Cylinder {  // axis parallel to z through c (x, y), radius r
+  Eigen::Vector2d c;
+  double r;
+};
+struct Sphere {
+  Eigen::Vector3d c;
+  double r;
+};
+
+struct Scene {
+  std::vector<Plane> planes;
+  std::vector<Cylinder> cylinders;
+  std::vector<Sphere> spheres;
+
+  // Nearest hit t > 0 of o + t u; returns false on a miss. n_W: surface normal at the hit.
+  bool raycast(const Eigen::Vector3d& o, const Eigen::Vector3d& u, double* t_hit,
+               Eigen::Vector3d* n_W, int* id) const {
+    double best = std::numeric_limits<double>::infinity();
+    int k = 0;
+    for (const Plane& p : planes) {
+      const double den = p.n.dot(u);
+      if (std::abs(den) > 1e-9) {
+        const double t = (p.d - p.n.dot(o)) / den;
+        if (t > 1e-6 && t < best) best = t, *n_W = p.n, *id = k;
+      }
+      ++k;
+    }
+    for (const Cylinder& c : cylinders) {
+      const Eigen::Vector2d oo = o.head<2>() - c.c, uu = u.head<2>();
+      const double a = uu.squaredNorm(), b = 2 * oo.dot(uu), cc = oo.squaredNorm() - c.r * c.r;
+      const double disc = b * b - 4 * a * cc;
+      if (a > 1e-12 && disc >= 0) {
+        const double t = (-b - std::sqrt(disc)) / (2 * a);
+        if (t > 1e-6 && t < best) {
+          best = t;
+          const Eigen::Vector2d q = oo + t * uu;
+          *n_W = Eigen::Vector3d(q.x(), q.y(), 0).normalized();
+          *id = k;
+        }
+      }
+      ++k;
+    }
+    for (const Sphere& s : spheres) {
+      const Eigen::Vector3d oo = o - s.c;
+      const double b = 2 * oo.dot(u), cc = oo.squaredNorm() - s.r * s.r;
+      const double disc = b * b - 4 * cc;
+      if (disc >= 0) {
+        const double t = (-b - std::sqrt(disc)) / 2;
+        if (t > 1e-6 && t < best) best = t, *n_W = (oo + t * u).normalized(), *id = k;
+      }
+      ++k;
+    }
+    *t_hit = best;
+    return std::isfinite(best);
+  }
+};
+
+struct SimHit {
+  Eigen::Vector3d p_W;  // true surface point
+  Eigen::Vector3d n_W;
+  int id;
+};
+
+// One scan from a sonar at T_WSo: width x height beams over the fan, Gaussian range noise.
+inline SonarScan simulate_scan(const Scene& scene, const Pose& T_WSo, std::mt19937* rng,
+                               double range_sigma_m = 0.01, double range_max_m = 15.0,
+                               std::vector<SimHit>* hits = nullptr, int width = 256,
+                               int height = 64, double fov_h = 90.0, double fov_v = 40.0) {
+  std::normal_distribution<double> noise(0.0, range_sigma_m);
+  SonarScan s;
+  for (int py = 0; py < height; ++py)
+    for (int px = 0; px < width; ++px) {
+      const Eigen::Vector3d u_So =
+          range_pixel_to_point(px, py, 1.0f, width, height, fov_h, fov_v).cast<double>().normalized();
+      double t;
+      Eigen::Vector3d n_W;
+      int id;
+      if (!scene.raycast(T_WSo.p, T_WSo.R * u_So, &t, &n_W, &id) || t > range_max_m) continue;
+      const double r = t + (range_sigma_m > 0 ? noise(*rng) : 0.0);
+      s.points_So_m.push_back((r * u_So).cast<float>());
+      s.intensity.push_back(100.0f);
+      if (hits) hits->push_back({T_WSo.p + t * (T_WSo.R * u_So), n_W, id});
+    }
+  return s;
+}
+
+// A tank-like structured scene: floor, two walls, pillars, a few boulders.
+inline Scene tank_scene() {
+  Scene sc;
+  sc.planes.push_back({Eigen::Vector3d(0, 0, 1), -3.0});                   // floor z = -3
+  sc.planes.push_back({Eigen::Vector3d(-1, 0, 0), -10.0});                 // wall x = 10
+  sc.planes.push_back({Eigen::Vector3d(0, -1, 0), -6.0});                  // wall y = 6
+  sc.planes.push_back({Eigen::Vector3d(0, 1, 0), -6.0});                   // wall y = -6
+  sc.cylinders.push_back({Eigen::Vector2d(6, 2), 0.6});
+  sc.cylinders.push_back({Eigen::Vector2d(5, -2.5), 0.4});
+  sc.cylinders.push_back({Eigen::Vector2d(8, 0), 0.5});
+  sc.spheres.push_back({Eigen::Vector3d(4, 1, -2.6), 0.8});
+  sc.spheres.push_back({Eigen::Vector3d(7, -1, -2.4), 1.0});
+  return sc;
+}
+
+// Sonar looking forward and 20 deg down (x forward, y right, z down: R_WSo maps those to
+// world x forward, -y, -z).
+inline Pose sonar_pose(const Eigen::Vector3d& p_W, double yaw_rad, double tilt_down_rad = 0.35) {
+  const Mat3 R_flip = (Mat3() << 1, 0, 0, 0, -1, 0, 0, 0, -1).finished();
+  const Mat3 R_tilt = Eigen::AngleAxisd(-tilt_down_rad, Vec3::UnitY()).toRotationMatrix();
+  const Mat3 R_yaw = Eigen::AngleAxisd(yaw_rad, Vec3::UnitZ()).toRotationMatrix();
+  return Pose(R_yaw * R_flip * R_tilt, p_W);
+}
+
+}  // namespace viso::sonar::testing

@@ -1,0 +1,130 @@
+// Preprocessing and voxel surface features (paper III-C.1) against analytic planes and cylinders.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "sonar_sim.h"
+#include "viso/sonar/preprocess.h"
+#include "viso/sonar/surface_features.h"
+
+using namespace viso;
+using namespace viso::sonar;
+using namespace viso::sonar::testing;
+
+TEST_CASE("simulated sonar pose looks forward and down", "[sonar][sim]") {
+  const Pose T = sonar_pose(Vec3::Zero(), 0.0, 0.35);
+  const Vec3 fwd = T.R * Vec3::UnitX();
+  CHECK(fwd.x() > 0.9);
+  CHECK(fwd.z() < -0.3);
+  CHECK((T.R * Vec3::UnitY()).y() < -0.9);  // right = world -y
+}
+
+TEST_CASE("preprocess: range gate, intensity threshold, isolated returns", "[sonar][preprocess]") {
+  std::mt19937 rng(1);
+  SonarScan s;
+  // A dense patch at 5 m (kept), a far patch at 14 m (gated), near-field points (gated),
+  // scattered water-column returns (isolated), weak returns (intensity).
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) {
+      s.points_So_m.emplace_back(5.0f, -0.5f + 0.05f * i, -0.5f + 0.05f * j);
+      s.intensity.push_back(80.0f);
+    }
+  for (int i = 0; i < 30; ++i) s.points_So_m.emplace_back(14.0f, 0.05f * i, 0.0f), s.intensity.push_back(80.0f);
+  for (int i = 0; i < 10; ++i) s.points_So_m.emplace_back(0.2f, 0.01f * i, 0.0f), s.intensity.push_back(80.0f);
+  std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+  const int n_isolated = 25;
+  for (int i = 0; i < n_isolated; ++i) {
+    // Far from each other: on a 1 m lattice, between 1.5 and 4 m.
+    s.points_So_m.emplace_back(1.5f + 0.1f * (i % 5), -2.5f + 1.0f * (i % 5), -2.5f + 1.0f * (i / 5));
+    s.intensity.push_back(80.0f);
+  }
+  for (int i = 0; i < 15; ++i) s.points_So_m.emplace_back(5.0f, 2.0f + 0.03f * i, 0.0f), s.intensity.push_back(3.0f);
+  s.points_So_m.emplace_back(NAN, 0.0f, 0.0f), s.intensity.push_back(80.0f);
+
+  PreprocessParams p;
+  p.range_min_m = 0.5;
+  p.range_max_m = 12.0;
+  p.intensity_min = 10.0;
+  PreprocessStats st;
+  const SonarScan out = preprocess_scan(s, p, &st);
+  CHECK(st.input == s.points_So_m.size());
+  CHECK(st.range_gated == 30 + 10 + 1);
+  CHECK(st.intensity_gated == 15);
+  CHECK(st.isolated == n_isolated);
+  CHECK(st.kept == 400);
+  CHECK(out.points_So_m.size() == 400);
+  CHECK(out.intensity.size() == 400);
+
+  // Without intensity (all zero, e.g. a PCD without it) the threshold is not applied.
+  SonarScan z = s;
+  std::fill(z.intensity.begin(), z.intensity.end(), 0.0f);
+  CHECK(preprocess_scan(z, p).points_So_m.size() == 415);
+}
+
+TEST_CASE("surface features on a tilted plane match the analytic plane", "[sonar][features]") {
+  std::mt19937 rng(2);
+  Scene sc;
+  const Vec3 n = Vec3(-1.0, 0.3, 0.2).normalized();
+  sc.planes.push_back({n, n.dot(Vec3(5, 0, 0))});
+  const Pose T_WSo;  // identity: world = sonar frame here
+  const double sigma = 0.01;
+  const SonarScan s = simulate_scan(sc, T_WSo, &rng, sigma);
+  SurfaceFeatureParams prm;
+  const auto feats = extract_surface_features(s.points_So_m, prm);
+  REQUIRE(feats.size() > 100);
+  double worst_dist = 0, worst_angle = 0;
+  size_t tangential = 0;
+  for (const SurfaceFeature& f : feats) {
+    worst_dist = std::max(worst_dist, std::abs(n.dot(f.p_So) - sc.planes[0].d));
+    // Normal points towards the sonar (origin): -n here, since n.x < 0 ... orient by sign.
+    const Vec3 n_expect = n.dot(f.p_So) > 0 ? -n : n;
+    worst_angle = std::max(worst_angle, std::acos(std::min(1.0, f.n_So.dot(n_expect))));
+    CHECK(f.planarity > 0.3);
+    CHECK(f.cov_So.allFinite());
+    // The position covariance is mostly tangential: small along the normal.
+    if (n.dot(f.cov_So * n) < 0.25 * f.cov_So.trace()) ++tangential;
+  }
+  // Range noise sigma = 1 cm along beams nearly normal to the plane, averaged over the points of
+  // a voxel (>= 2): the mean is well within 3 sigma; PCA over > 12 points within ~3 deg.
+  CHECK(tangential > 0.9 * feats.size());
+  CHECK(worst_dist < 3 * sigma);
+  CHECK(worst_angle < 3.0 * M_PI / 180.0);
+}
+
+TEST_CASE("surface features on a cylinder match the analytic surface", "[sonar][features]") {
+  std::mt19937 rng(3);
+  Scene sc;
+  const double R = 2.0;
+  sc.cylinders.push_back({Eigen::Vector2d(7.0, 0.0), R});
+  const double sigma = 0.01;
+  const SonarScan s = simulate_scan(sc, Pose(), &rng, sigma);
+  SurfaceFeatureParams prm;
+  prm.voxel_m = 0.2;
+  const auto feats = extract_surface_features(s.points_So_m, prm);
+  REQUIRE(feats.size() > 50);
+  // Curvature bias of a voxel mean: the patch spans at most the voxel diagonal d = sqrt(3) v,
+  // sagitta d^2 / (8 R).
+  const double d = std::sqrt(3.0) * prm.voxel_m;
+  const double tol_dist = d * d / (8 * R) + 3 * sigma;
+  // Normal of a neighbourhood of half-width 1.5 d: the tangent turns by at most 1.5 d / R.
+  const double tol_angle = std::atan(1.5 * d / R) + 2.0 * M_PI / 180.0;
+  int bad = 0;
+  for (const SurfaceFeature& f : feats) {
+    const Eigen::Vector2d q = f.p_So.head<2>() - sc.cylinders[0].c;
+    const double dist = std::abs(q.norm() - R);
+    const Vec3 n_true(q.x() / q.norm(), q.y() / q.norm(), 0.0);  // outward, towards the sonar
+    const double ang = std::acos(std::min(1.0, f.n_So.dot(n_true)));
+    if (dist > tol_dist || ang > tol_angle) ++bad;
+  }
+  CHECK(bad == 0);
+}
+
+TEST_CASE("scattered noise gives no features", "[sonar][features]") {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 2000; ++i) pts.emplace_back(u(rng) + 6.0f, u(rng), u(rng));
+  CHECK(extract_surface_features(pts, SurfaceFeatureParams{}).size() < 5);
+  CHECK(extract_surface_features({}, SurfaceFeatureParams{}).empty());
+}
