@@ -128,3 +128,30 @@ inline Pose sonar_pose(const Eigen::Vector3d& p_W, double yaw_rad, double tilt_d
 }
 
 }  // namespace viso::sonar::testing
+
+namespace viso::sonar::testing {
+
+// Id of the primitive whose surface is nearest to p_W and that distance.
+inline int nearest_primitive(const Scene& sc, const Eigen::Vector3d& p_W, double* dist = nullptr) {
+  double best = std::numeric_limits<double>::infinity();
+  int id = -1, k = 0;
+  for (const Plane& p : sc.planes) {
+    const double d = std::abs(p.n.dot(p_W) - p.d);
+    if (d < best) best = d, id = k;
+    ++k;
+  }
+  for (const Cylinder& c : sc.cylinders) {
+    const double d = std::abs((p_W.head<2>() - c.c).norm() - c.r);
+    if (d < best) best = d, id = k;
+    ++k;
+  }
+  for (const Sphere& s : sc.spheres) {
+    const double d = std::abs((p_W - s.c).norm() - s.r);
+    if (d < best) best = d, id = k;
+    ++k;
+  }
+  if (dist) *dist = best;
+  return id;
+}
+
+}  // namespace viso::sonar::testing

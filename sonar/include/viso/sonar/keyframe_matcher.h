@@ -1,0 +1,41 @@
+#pragma once
+// Scan-to-keyframe matching: association with the motion prior (III-C.2), RANSAC outlier
+// rejection (III-C.3), then a second association with the RANSAC motion and a smaller radius
+// (the prior's error no longer pulls matches to neighbouring voxels), checked by RANSAC again.
+// The result's inliers are what the residuals (III-C.4) are built on.
+#include <vector>
+
+#include "viso/sonar/association.h"
+#include "viso/sonar/keyframes.h"
+#include "viso/sonar/ransac.h"
+
+namespace viso::sonar {
+
+struct MatchParams {
+  AssociationParams association;      // first pass, around the prior
+  double refine_radius_m = 0.25;      // second pass radius, around the RANSAC motion [m]
+  double max_prior_translation_m = 0.5;  // RANSAC motion farther than this from the prior: refused
+  double max_prior_rotation_rad = 0.15;
+  RansacParams ransac;
+  template <class V>
+  void visit(V& v) {
+    v.section("association", association, "first association pass");
+    v("refine_radius_m", refine_radius_m, "second association radius [m]");
+    v("max_prior_translation_m", max_prior_translation_m, "largest accepted distance from the prior [m]");
+    v("max_prior_rotation_rad", max_prior_rotation_rad, "largest accepted rotation from the prior [rad]");
+    v.section("ransac", ransac, "outlier rejection");
+  }
+};
+
+struct KeyframeMatch {
+  bool ok = false;
+  Pose T_SoK_SoI;                        // RANSAC motion of the current frame in the keyframe
+  std::vector<Correspondence> inliers;
+  int candidates = 0;                    // associations of the first pass
+  int rejected = 0;                      // associations of the final pass rejected by RANSAC
+};
+
+KeyframeMatch match_to_keyframe(const std::vector<SurfaceFeature>& current, const Pose& T_SoK_SoI_prior,
+                                const SonarKeyframe& keyframe, const MatchParams& params);
+
+}  // namespace viso::sonar
