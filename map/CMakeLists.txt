@@ -1,11 +1,7 @@
-# viso_map: see DESIGN.md. Sources are listed explicitly by the module's owner.
+# viso_map: colourisation, the colour OctoMap layer, meshing, exports and metrics (DESIGN.md).
+find_package(octomap REQUIRED)
 file(GLOB VISO_MAP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(VISO_MAP_SOURCES)
-  add_library(viso_map STATIC ${VISO_MAP_SOURCES})
-  target_include_directories(viso_map PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(viso_map PUBLIC viso_core)
-else()
-  add_library(viso_map INTERFACE)
-  target_include_directories(viso_map INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(viso_map INTERFACE viso_core)
-endif()
+add_library(viso_map STATIC ${VISO_MAP_SOURCES})
+target_include_directories(viso_map PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(viso_map SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(viso_map PUBLIC viso_core ${OCTOMAP_LIBRARIES} opencv_core opencv_imgcodecs)

@@ -1,0 +1,74 @@
+#pragma once
+// The dense layer: an octomap::ColorOcTree fed with coloured sonar points. Occupancy follows
+// OctoMap's log-odds model (hits at the returns, misses along the beams from the sonar origin);
+// the colour of a voxel is the mean of all camera colours that fell into it (the mean of the
+// intensity greys when the camera never saw it). Colours are accumulated in a side table, so the
+// mean is exact and survives pruning, and are written into the octree's nodes on sync().
+#include <octomap/ColorOcTree.h>
+
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "viso/map/colourise.h"
+#include "viso/map/map_params.h"
+
+namespace viso::map {
+
+// One occupied leaf of the finest resolution.
+struct MapVoxel {
+  octomap::OcTreeKey key;
+  Eigen::Vector3f centre_W = Eigen::Vector3f::Zero();
+  Rgb rgb = {0, 0, 0};
+  float occupancy = 0.0f;    // probability
+  bool from_camera = false;  // colour from at least one camera observation
+};
+
+struct InsertStats {
+  int points = 0;          // points inserted
+  int hit_voxels = 0;      // distinct voxels hit
+  int carved_rays = 0;     // rays carved (<= OctreeParams::max_carve_rays)
+  int free_voxels = 0;     // distinct voxels updated as free
+};
+
+class ColourOctree {
+ public:
+  explicit ColourOctree(const OctreeParams& params);
+
+  // Inserts one scan's points (world frame) seen from the sonar origin p_SoinW.
+  InsertStats insert(const std::vector<ColouredPoint>& points, const Eigen::Vector3d& p_SoinW);
+
+  // Writes the mean colours into the octree's leaves and updates its inner nodes.
+  void sync();
+  // All occupied voxels at leaf resolution (pruned leaves are expanded), colours included.
+  std::vector<MapVoxel> occupied_voxels() const;
+  // Whether the voxel at p_W is known (observed free or occupied).
+  bool is_known(const Eigen::Vector3f& p_W) const;
+  // Writes the colour octree (.ot, readable by OctoMap's tools); calls sync() first.
+  void write_ot(const std::string& path);
+
+  double resolution() const { return params_.resolution_m; }
+  const octomap::ColorOcTree& tree() const { return *tree_; }
+  size_t scans() const { return scans_; }
+
+ private:
+  struct ColourSum {
+    float cam[3] = {0, 0, 0};
+    float grey = 0;
+    std::uint32_t n_cam = 0, n_grey = 0;
+  };
+  Rgb mean_colour(const octomap::OcTreeKey& k, bool* from_camera) const;
+
+  OctreeParams params_;
+  std::unique_ptr<octomap::ColorOcTree> tree_;
+  std::unordered_map<octomap::OcTreeKey, ColourSum, octomap::OcTreeKey::KeyHash> colours_;
+  // Scratch reused across scans (no per-scan allocation once warm).
+  octomap::KeySet hit_keys_, free_keys_;
+  std::vector<octomap::OcTreeKey> hit_list_;
+  std::vector<Eigen::Vector3f> hit_points_;
+  octomap::KeyRay ray_;
+  size_t scans_ = 0;
+};
+
+}  // namespace viso::map

@@ -1,0 +1,67 @@
+#pragma once
+// Tunables of the dense photometric map (paper Section III-G). Each default is written once here;
+// the YAML keys are the field names (config::load_yaml_file / dump_yaml).
+namespace viso::map {
+
+// Colourisation of sonar points from the left camera image.
+struct ColouriseParams {
+  double max_image_dt_s = 0.1;     // an image further than this in time from the scan is not used
+  int zbuffer_cell_px = 8;         // occlusion z-buffer cell size, pixels
+  double zbuffer_margin_m = 0.15;  // a point this much deeper than its cell's nearest is occluded
+  double image_border_px = 1.0;    // pixels closer than this to the edge are not sampled
+  double min_depth_m = 0.05;       // points closer to the camera than this are not coloured
+
+  template <class V>
+  void visit(V& v) {
+    v("max_image_dt_s", max_image_dt_s, "max |t_scan - t_image| for colouring, s");
+    v("zbuffer_cell_px", zbuffer_cell_px, "occlusion z-buffer cell, px");
+    v("zbuffer_margin_m", zbuffer_margin_m, "depth margin before a point counts as occluded, m");
+    v("image_border_px", image_border_px, "border of the image not sampled, px");
+    v("min_depth_m", min_depth_m, "minimum depth in the camera to colour a point, m");
+  }
+};
+
+// The colour OctoMap layer and its insertion budget.
+struct OctreeParams {
+  double resolution_m = 0.05;     // leaf size
+  double min_range_m = 0.3;       // returns closer to the sonar are dropped
+  double max_range_m = 15.0;      // returns further are dropped
+  double prob_hit = 0.7;          // OctoMap sensor model
+  double prob_miss = 0.4;
+  double clamp_min = 0.12;
+  double clamp_max = 0.97;
+  bool carve_free_space = true;   // integrate free space along the beams
+  int max_carve_rays = 3000;      // per scan: rays (unique end voxels) carved; more are subsampled
+  double max_carve_range_m = 15.0;  // rays are carved over at most this length (ending at the hit)
+  int prune_every_scans = 25;     // inner occupancy update + prune period (memory bound)
+
+  template <class V>
+  void visit(V& v) {
+    v("resolution_m", resolution_m, "octree leaf size, m");
+    v("min_range_m", min_range_m, "min sonar range inserted, m");
+    v("max_range_m", max_range_m, "max sonar range inserted, m");
+    v("prob_hit", prob_hit, "occupancy probability of a hit");
+    v("prob_miss", prob_miss, "occupancy probability of a traversed voxel");
+    v("clamp_min", clamp_min, "lower occupancy clamp");
+    v("clamp_max", clamp_max, "upper occupancy clamp");
+    v("carve_free_space", carve_free_space, "carve free space along beams");
+    v("max_carve_rays", max_carve_rays, "carved rays per scan (bounds the cost)");
+    v("max_carve_range_m", max_carve_range_m, "carved length of a ray before its hit, m");
+    v("prune_every_scans", prune_every_scans, "scans between octree prunes");
+  }
+};
+
+struct MapParams {
+  ColouriseParams colour;
+  OctreeParams octree;
+  int render_px_per_voxel = 4;  // PNG renders: pixels per voxel
+
+  template <class V>
+  void visit(V& v) {
+    v.section("colour", colour, "camera colourisation");
+    v.section("octree", octree, "colour OctoMap layer");
+    v("render_px_per_voxel", render_px_per_voxel, "pixels per voxel in the PNG renders");
+  }
+};
+
+}  // namespace viso::map
