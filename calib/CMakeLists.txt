@@ -1,11 +1,9 @@
-# viso_calib: see DESIGN.md. Sources are listed explicitly by the module's owner.
+# viso_calib: sonar-camera extrinsic calibration (paper Section III-B): coarse hand-eye on
+# relative motions, refined registration of sonar points against camera landmarks, overlays and
+# the calibration.yaml writer. Depends on core only (poses and point sets come in as Eigen types).
+find_package(nanoflann REQUIRED)
 file(GLOB VISO_CALIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(VISO_CALIB_SOURCES)
-  add_library(viso_calib STATIC ${VISO_CALIB_SOURCES})
-  target_include_directories(viso_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(viso_calib PUBLIC viso_core viso_sonar)
-else()
-  add_library(viso_calib INTERFACE)
-  target_include_directories(viso_calib INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(viso_calib INTERFACE viso_core viso_sonar)
-endif()
+add_library(viso_calib STATIC ${VISO_CALIB_SOURCES})
+target_include_directories(viso_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(viso_calib PUBLIC viso_core opencv_core opencv_imgproc
+                      PRIVATE nanoflann::nanoflann yaml-cpp)

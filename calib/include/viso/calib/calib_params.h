@@ -1,0 +1,94 @@
+#pragma once
+// Tunables of the sonar-camera calibration (paper Section III-B), one struct per stage.
+#include <string>
+
+namespace viso::calib {
+
+// Coarse stage: hand-eye AX = XB on relative motions (paper Eq. 4).
+struct HandEyeParams {
+  double keyframe_rotation_deg = 6.0;   // a new pose pair is kept once it rotated this much ...
+  double keyframe_translation_m = 0.15;  // ... or moved this far since the last kept pair
+  int max_stride = 3;                    // motions from each new pair to the last max_stride ones
+  double max_interpolation_gap_s = 0.25; // camera poses bracketing a sonar time must be closer
+  int min_motions = 12;                  // relative motions needed before a solve is attempted
+  int max_motions = 400;                 // oldest motions are dropped beyond this
+  double min_motion_rotation_deg = 1.0;  // motions that rotate less carry no rotation axis
+  // Excitation: singular values of the stacked angle-weighted rotation axes [theta_i a_i^T].
+  // The second one measures rotation about a second, non-parallel axis.
+  double min_second_axis_rotation_deg = 15.0;
+  // Translation observability: sqrt of the smallest eigenvalue of sum (R_A_i - I)^T (R_A_i - I);
+  // the 1-sigma translation error is about translation_sigma_m divided by it.
+  double min_translation_information = 0.5;
+  double min_total_translation_m = 0.5;  // summed camera travel over all motions
+  // Nonlinear refinement (Eq. 4): residual scales and robust loss.
+  double rotation_sigma_deg = 0.5;       // expected per-motion rotation residual
+  double translation_sigma_m = 0.02;     // expected per-motion translation residual
+  double huber_k = 2.0;                  // Huber threshold on the whitened residual norm
+  int max_iterations = 30;
+  // Sanity: a solution whose whitened RMS residual exceeds this is refused.
+  double max_whitened_rms = 5.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("keyframe_rotation_deg", keyframe_rotation_deg, "rotation that triggers a new pose pair");
+    v("keyframe_translation_m", keyframe_translation_m, "travel that triggers a new pose pair");
+    v("max_stride", max_stride, "motions to the last N kept pairs");
+    v("max_interpolation_gap_s", max_interpolation_gap_s, "camera pose gap for interpolation [s]");
+    v("min_motions", min_motions, "relative motions needed before solving");
+    v("max_motions", max_motions, "sliding limit on stored motions");
+    v("min_motion_rotation_deg", min_motion_rotation_deg, "smaller rotations carry no axis");
+    v("min_second_axis_rotation_deg", min_second_axis_rotation_deg,
+      "2nd singular value of stacked angle*axis [deg]");
+    v("min_translation_information", min_translation_information,
+      "sqrt of smallest eigenvalue of sum (R_A - I)^T (R_A - I)");
+    v("min_total_translation_m", min_total_translation_m, "summed camera travel");
+    v("rotation_sigma_deg", rotation_sigma_deg, "per-motion rotation residual scale");
+    v("translation_sigma_m", translation_sigma_m, "per-motion translation residual scale");
+    v("huber_k", huber_k, "Huber threshold on whitened residual norm");
+    v("max_iterations", max_iterations, "Gauss-Newton iterations");
+    v("max_whitened_rms", max_whitened_rms, "refuse solutions with larger whitened RMS");
+  }
+};
+
+// Refined stage: sonar points vs camera landmarks (paper Eq. 5-7).
+struct RefineParams {
+  double radius_start_m = 0.30;  // association radius of the first pass (Eq. 6 selection)
+  double radius_end_m = 0.06;    // radius the passes shrink to
+  double radius_shrink = 0.6;    // factor per pass
+  double huber_m = 0.03;         // Huber threshold on point-to-point distance
+  int max_passes = 8;            // association passes per radius
+  int gauss_newton_steps = 5;    // steps per association pass
+  double converged_step = 1e-6;  // norm of the 6-vector step that ends a pass
+  int min_correspondences = 60;  // fewer: "not yet"
+  int max_frames = 20;           // frames accumulated (oldest dropped)
+  int max_points_per_frame = 4000;  // sonar points kept per frame (uniform stride)
+  double min_information = 5.0;     // smallest Hessian eigenvalue accepted (else degenerate)
+
+  template <class V>
+  void visit(V& v) {
+    v("radius_start_m", radius_start_m, "first association radius [m]");
+    v("radius_end_m", radius_end_m, "final association radius [m]");
+    v("radius_shrink", radius_shrink, "radius factor per pass");
+    v("huber_m", huber_m, "Huber threshold on point distance [m]");
+    v("max_passes", max_passes, "association passes per radius");
+    v("gauss_newton_steps", gauss_newton_steps, "GN steps per association pass");
+    v("converged_step", converged_step, "step norm that ends a pass");
+    v("min_correspondences", min_correspondences, "needed to solve");
+    v("max_frames", max_frames, "frames accumulated");
+    v("max_points_per_frame", max_points_per_frame, "sonar points kept per frame");
+    v("min_information", min_information, "smallest accepted Hessian eigenvalue");
+  }
+};
+
+struct CalibParams {
+  HandEyeParams coarse;
+  RefineParams refined;
+
+  template <class V>
+  void visit(V& v) {
+    v.section("coarse", coarse, "hand-eye stage");
+    v.section("refined", refined, "landmark registration stage");
+  }
+};
+
+}  // namespace viso::calib

@@ -1,0 +1,22 @@
+#include "viso/calib/se3_covariance.h"
+
+namespace viso::calib {
+
+Mat6 se3_adjoint(const Pose& T) {
+  Mat6 Ad = Mat6::Zero();
+  Ad.block<3, 3>(0, 0) = T.R;
+  Ad.block<3, 3>(0, 3) = skew(T.p) * T.R;
+  Ad.block<3, 3>(3, 3) = T.R;
+  return Ad;
+}
+
+Mat6 covariance_right_to_left(const Pose& T, const Mat6& cov_right) {
+  const Mat6 Ad = se3_adjoint(T);
+  return Ad * cov_right * Ad.transpose();
+}
+
+Pose retract_right(const Pose& T, const Vec6& delta) {
+  return T * Pose(so3_exp(delta.tail<3>()), Vec3(delta.head<3>()));
+}
+
+}  // namespace viso::calib
