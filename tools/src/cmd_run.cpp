@@ -1,16 +1,76 @@
-// `viso run`: placeholder until its issue lands; says so clearly and fails.
+// `viso run SEQ --mode viso|vio|sio --out DIR [--config FILE]`.
+#include <cstdio>
 #include <iostream>
+#include <memory>
 
+#include "viso/core/csv.h"
 #include "viso/tools/commands.h"
+#include "viso/tools/progress.h"
+#include "viso/tools/run.h"
 
 namespace viso::cli {
 
+namespace {
+struct RunArgs {
+  std::string seq, out = "out/run", config, mode;
+  bool no_plots = false, no_map = false, quiet = false, realtime = false;
+};
+
+void print_summary(const RunResult& r, const std::string& out) {
+  std::printf("viso run: %s, %.1f s of data in %.1f s (%.1fx real time), %lld poses, peak %.0f MiB\n", r.mode.c_str(),
+              r.sequence_s, r.wall_s, r.realtime_factor, r.poses, r.peak_rss_mib);
+  std::printf("  %s\n", r.init_status.c_str());
+  for (const auto& t : r.timings)
+    if (t.stats.count() > 0)
+      std::printf("  %-16s %7zu x  mean %7.3f ms  p99 %7.3f ms\n", t.stage.c_str(), t.stats.count(), t.stats.mean_ms(),
+                  t.stats.p99_ms());
+  if (r.accuracy)
+    std::printf("  accuracy (%s aligned): translation RMSE %.4f m (%.3f %% of %.1f m), rotation RMSE %.3f deg\n",
+                eval::alignment_name(r.accuracy->paired.alignment), r.accuracy->ate.trans.rmse, r.trans_rmse_percent,
+                r.path_length_m, r.accuracy->ate.rot.rmse);
+  if (r.map_metrics)
+    std::printf("  map: accuracy mean %.3f m, median %.3f m, completeness %.1f %%, colour error %.1f\n",
+                r.map_metrics->accuracy_mean_m, r.map_metrics->accuracy_median_m, 100 * r.map_metrics->completeness,
+                r.map_metrics->colour_error_mean);
+  if (!r.warnings.empty()) {
+    std::printf("  %zu warnings (all in report.json):\n", r.warnings.size());
+    for (size_t i = 0; i < r.warnings.size() && i < 8; ++i) std::printf("    %s\n", r.warnings[i].c_str());
+  }
+  std::printf("  outputs in %s: report.md, report.json, trajectory.txt, ...\n", out.c_str());
+}
+}  // namespace
+
 void register_run(CLI::App& app, ExitCode& rc) {
-  auto* cmd = app.add_subcommand("run", "(not yet implemented)");
-  cmd->allow_extras();
-  cmd->callback([&rc]() {
-    std::cerr << "viso run: not yet implemented in this version of VISO-F\n";
-    rc.value = 2;
+  auto a = std::make_shared<RunArgs>();
+  auto* cmd = app.add_subcommand("run", "Run the estimator on a sequence folder and write trajectory, calibration, map, report");
+  cmd->add_option("SEQ", a->seq, "sequence folder (EuRoC layout, optionally with sonar0)")->required();
+  cmd->add_option("--mode", a->mode, "viso (camera+IMU+sonar), vio (camera+IMU), sio (sonar+IMU); default from config")
+      ->check(CLI::IsMember({"viso", "vio", "sio"}));
+  cmd->add_option("--out", a->out, "output folder")->capture_default_str();
+  cmd->add_option("--config", a->config, "YAML config over the defaults (see config/default.yaml)");
+  cmd->add_flag("--no-plots", a->no_plots, "do not draw the PNG plots");
+  cmd->add_flag("--no-map", a->no_map, "do not build the dense map");
+  cmd->add_flag("--realtime", a->realtime, "pace the replay at sensor time");
+  cmd->add_flag("--quiet", a->quiet, "no progress bar");
+  cmd->callback([&rc, a]() {
+    try {
+      RunOptions o;
+      o.sequence = a->seq;
+      o.out_dir = a->out;
+      o.config = load_system_config(a->config);
+      if (!a->mode.empty()) o.config.run.mode = a->mode;
+      if (a->no_map) o.config.run.build_map = false;
+      if (a->realtime) o.config.run.realtime = true;
+      o.plots = !a->no_plots;
+      ProgressBar bar("viso run " + o.config.run.mode, !a->quiet);
+      const RunResult r = run_sequence(o, [&bar](double f, const std::string& s) { bar.update(f, s); });
+      bar.finish();
+      print_summary(r, a->out);
+      rc.value = 0;
+    } catch (const std::exception& e) {
+      std::cerr << "viso run: " << e.what() << "\n";
+      rc.value = 1;
+    }
   });
 }
 

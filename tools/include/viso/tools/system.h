@@ -1,0 +1,78 @@
+#pragma once
+// System: the pipeline that wires the modules together (DESIGN.md "Data flow"). It routes each
+// measurement and owns no estimation logic: IMU -> Filter::feed_imu (IMU-rate pose feed), stereo
+// frame -> the visual updater, sonar scan -> the sonar updater; estimated poses -> the map.
+// Replaying a dataset and running live are the same calls to feed().
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "viso/core/calibration.h"
+#include "viso/core/messages.h"
+#include "viso/core/timing.h"
+#include "viso/core/trajectory_io.h"
+#include "viso/filter/filter.h"
+#include "viso/map/mapper.h"
+#include "viso/tools/system_config.h"
+#include "viso/vision/visual_pipeline.h"
+
+namespace viso {
+
+struct SystemCounts {
+  long long imu = 0, frames = 0, scans = 0;
+  long long imu_refused = 0;            // out of order / not finite
+  long long frames_before_init = 0;
+  long long scans_before_init = 0;
+  long long features_tracked = 0;       // sum over frames of tracked features
+  long long visual_updates = 0, visual_gated = 0, visual_failed = 0;
+  long long zupts = 0;
+  TimeNs init_t_ns = -1;
+};
+
+class System {
+ public:
+  System(const SystemConfig& config, const RigCalibration& rig);
+  ~System();
+
+  // The one entry point, in timestamp order.
+  void feed(const Measurement& m);
+  // Called at IMU rate with the predicted pose (for a controller).
+  void set_imu_pose_callback(std::function<void(const filter::PoseOutput&)> cb);
+
+  bool initialized() const { return filter_.initialized(); }
+  const std::string& init_status() const { return filter_.init_status(); }
+  // One pose per camera or sonar update, body (IMU) in world, with covariance.
+  const Trajectory& trajectory() const { return trajectory_; }
+  const SystemCounts& counts() const { return counts_; }
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  const filter::Filter& filter() const { return filter_; }
+  const vision::VisualPipeline* visual() const { return visual_.get(); }
+  map::Mapper* mapper() { return mapper_.get(); }
+  const SystemConfig& config() const { return config_; }
+  const RigCalibration& rig() const { return rig_; }
+  const TimingStats& imu_timing() const { return imu_ms_; }
+  const TimingStats& map_timing() const { return map_ms_; }
+
+ private:
+  void on_imu(const ImuSample& s);
+  void on_frame(const StereoFrame& f);
+  void on_scan(const SonarScan& s);
+  void record_pose(TimeNs t_ns);
+  void warn(const std::string& w) { warnings_.push_back(w); }
+
+  SystemConfig config_;
+  RigCalibration rig_;
+  filter::Filter filter_;
+  std::unique_ptr<vision::VisualPipeline> visual_;
+  std::unique_ptr<map::Mapper> mapper_;
+  bool attached_ = false;
+  size_t vision_events_seen_ = 0;
+  Trajectory trajectory_;
+  SystemCounts counts_;
+  std::vector<std::string> warnings_;
+  TimingStats imu_ms_, map_ms_;
+};
+
+}  // namespace viso

@@ -1,0 +1,49 @@
+#pragma once
+// Every parameter of the system in one struct tree; config/default.yaml is its dump
+// (`viso config --dump`), and a test checks that the file and the defaults agree.
+#include <string>
+
+#include "viso/filter/filter_params.h"
+#include "viso/map/map_params.h"
+#include "viso/vision/frontend_params.h"
+#include "viso/vision/msckf_updater.h"
+#include "viso/vision/visual_pipeline.h"
+
+namespace viso {
+
+struct RunParams {
+  std::string mode = "viso";   // viso | vio | sio
+  bool build_map = true;       // colour octree + mesh from the sonar scans
+  bool realtime = false;       // pace the replay at sensor time instead of as fast as possible
+  template <class V>
+  void visit(V& v) {
+    v("mode", mode, "viso (camera + IMU + sonar), vio (camera + IMU) or sio (sonar + IMU)");
+    v("build_map", build_map, "build the colour octree and mesh from the sonar scans");
+    v("realtime", realtime, "pace the replay at sensor time");
+  }
+};
+
+struct SystemConfig {
+  RunParams run;
+  filter::FilterParams filter;
+  vision::StereoFrontendParams frontend;
+  vision::MsckfParams msckf;
+  vision::VisionHealthParams vision_health;
+  map::MapParams map;
+
+  template <class V>
+  void visit(V& v) {
+    v.section("run", run, "what runs");
+    v.section("filter", filter, "MSCKF core: IMU propagation, initialisation, zero-velocity updates");
+    v.section("frontend", frontend, "stereo visual front-end");
+    v.section("msckf", msckf, "MSCKF visual updater");
+    v.section("vision_health", vision_health, "when the vision is declared lost");
+    v.section("map", map, "photometric dense map");
+  }
+};
+
+// Loads a config file over the defaults (unknown keys / wrong types: InputError naming both);
+// an empty path gives the defaults. Validates the values that have a fixed set of choices.
+SystemConfig load_system_config(const std::string& path);
+
+}  // namespace viso

@@ -1,0 +1,276 @@
+#include "viso/tools/run.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "viso/calib/calibration_yaml.h"
+#include "viso/core/config.h"
+#include "viso/core/csv.h"
+#include "viso/core/dataset.h"
+#include "viso/core/trajectory_io.h"
+#include "viso/tools/system.h"
+
+namespace fs = std::filesystem;
+
+namespace viso {
+namespace {
+
+nlohmann::json timing_json(const TimingStats& s) {
+  return {{"count", s.count()}, {"mean_ms", s.mean_ms()}, {"p99_ms", s.p99_ms()}, {"max_ms", s.max_ms()},
+          {"total_ms", s.total_ms()}};
+}
+
+// Filter pose-block covariance [dtheta (left, frame A), dp] -> calibration.yaml's convention
+// (right perturbation T = T^ Exp(xi), xi = (rho, phi), translation first; se3_covariance.h):
+// phi = R^T dtheta, rho = R^T dp to first order.
+Mat6 to_right_translation_first(const Eigen::MatrixXd& C_left, const Mat3& R) {
+  Mat6 A = Mat6::Zero();
+  A.block<3, 3>(0, 3) = R.transpose();  // rho from dp
+  A.block<3, 3>(3, 0) = R.transpose();  // phi from dtheta
+  return A * C_left * A.transpose();
+}
+
+Trajectory plain(const Trajectory& t) {
+  Trajectory p = t;
+  p.covariance.clear();
+  return p;
+}
+
+void write_run_report(const std::string& dir, const RunOptions& opt, const RunResult& r, const System& sys) {
+  nlohmann::json j;
+  j["sequence"] = opt.sequence;
+  j["mode"] = r.mode;
+  std::ostringstream cfg;
+  {
+    config::Writer w(cfg);
+    SystemConfig c = opt.config;
+    c.visit(w);
+  }
+  j["settings_yaml"] = cfg.str();
+  j["sequence_s"] = r.sequence_s;
+  j["wall_s"] = r.wall_s;
+  j["realtime_factor"] = r.realtime_factor;
+  j["peak_rss_mib"] = r.peak_rss_mib;
+  j["init_status"] = r.init_status;
+  j["poses"] = r.poses;
+  for (const auto& t : r.timings) j["timings"][t.stage] = timing_json(t.stats);
+  const auto& c = sys.counts();
+  j["counts"] = {{"imu", c.imu},
+                 {"frames", c.frames},
+                 {"scans", c.scans},
+                 {"imu_refused", c.imu_refused},
+                 {"frames_before_init", c.frames_before_init},
+                 {"scans_before_init", c.scans_before_init},
+                 {"features_tracked_per_frame", c.frames ? double(c.features_tracked) / c.frames : 0.0},
+                 {"visual_updates", c.visual_updates},
+                 {"visual_features_gated", c.visual_gated},
+                 {"visual_features_failed", c.visual_failed},
+                 {"zero_velocity_updates", c.zupts}};
+  if (r.accuracy) {
+    j["accuracy"] = eval::to_json(*r.accuracy);
+    j["accuracy"]["path_length_m"] = r.path_length_m;
+    j["accuracy"]["trans_rmse_percent_of_path"] = r.trans_rmse_percent;
+  }
+  if (r.map_metrics) {
+    const auto& m = *r.map_metrics;
+    j["map"] = {{"points", m.map_points},           {"accuracy_mean_m", m.accuracy_mean_m},
+                {"accuracy_median_m", m.accuracy_median_m}, {"completeness", m.completeness},
+                {"colour_error_mean", m.colour_error_mean}};
+  }
+  j["warnings"] = r.warnings;
+  j["outputs"] = r.outputs;
+  j["plots"] = r.plots;
+  std::ofstream(fs::path(dir) / "report.json") << j.dump(2) << "\n";
+
+  std::ofstream md(fs::path(dir) / "report.md");
+  md << "# VISO-F run: " << r.mode << " on " << fs::path(opt.sequence).filename().string() << "\n\n";
+  md << "- sequence: `" << opt.sequence << "` (" << r.sequence_s << " s of data)\n";
+  md << "- processing: " << r.wall_s << " s wall, " << r.realtime_factor << "x real time, peak memory "
+     << r.peak_rss_mib << " MiB\n";
+  md << "- initialisation: " << r.init_status << "\n- poses written: " << r.poses << "\n\n";
+  if (r.accuracy) {
+    md << "## Accuracy against ground truth (" << r.accuracy->paired.size() << " poses, alignment "
+       << eval::alignment_name(r.accuracy->paired.alignment) << ")\n\n";
+    md << "| metric | rmse | mean | median | max |\n|---|---|---|---|---|\n";
+    const auto& a = r.accuracy->ate;
+    md << "| ATE translation (m) | " << a.trans.rmse << " | " << a.trans.mean << " | " << a.trans.median << " | "
+       << a.trans.max << " |\n";
+    md << "| ATE rotation (deg) | " << a.rot.rmse << " | " << a.rot.mean << " | " << a.rot.median << " | "
+       << a.rot.max << " |\n\n";
+    md << "Path length " << r.path_length_m << " m; translation RMSE " << r.trans_rmse_percent
+       << " % of the distance travelled.\n\n";
+  } else {
+    md << "No ground truth in the sequence: no accuracy figures.\n\n";
+  }
+  md << "## Timings per stage\n\n| stage | count | mean (ms) | p99 (ms) |\n|---|---|---|---|\n";
+  for (const auto& t : r.timings)
+    md << "| " << t.stage << " | " << t.stats.count() << " | " << t.stats.mean_ms() << " | " << t.stats.p99_ms()
+       << " |\n";
+  md << "\n## Counts\n\n";
+  for (auto it = j["counts"].begin(); it != j["counts"].end(); ++it) md << "- " << it.key() << ": " << it.value() << "\n";
+  if (r.map_metrics) {
+    const auto& m = *r.map_metrics;
+    md << "\n## Map against world/mesh.ply\n\n- " << m.map_points << " occupied voxels; accuracy mean "
+       << m.accuracy_mean_m << " m, median " << m.accuracy_median_m << " m; completeness "
+       << 100.0 * m.completeness << " %; colour error " << m.colour_error_mean << " (0-255)\n";
+  }
+  md << "\n## Warnings\n\n";
+  if (r.warnings.empty()) md << "none\n";
+  for (size_t i = 0; i < r.warnings.size() && i < 50; ++i) md << "- " << r.warnings[i] << "\n";
+  if (r.warnings.size() > 50) md << "- ... " << r.warnings.size() - 50 << " more in report.json\n";
+  if (!r.plots.empty()) {
+    md << "\n## Plots\n\n";
+    for (const auto& p : r.plots) md << "![" << p << "](" << p << ")\n";
+  }
+  md << "\n## Outputs\n\n";
+  for (const auto& o : r.outputs) md << "- `" << o << "`\n";
+}
+
+}  // namespace
+
+RunResult run_sequence(const RunOptions& opt, const std::function<void(double, const std::string&)>& progress) {
+  RunResult r;
+  r.mode = opt.config.run.mode;
+  fs::create_directories(opt.out_dir);
+  std::vector<std::string> warnings;
+  auto warn = [&](const std::string& w) { warnings.push_back(w); };
+
+  DatasetReaderOptions ro;
+  ro.use_cameras = r.mode != "sio" || opt.config.run.build_map;
+  DatasetReader reader(opt.sequence, ro, warn);
+  System sys(opt.config, reader.rig());
+  Trajectory imu_traj;
+  sys.set_imu_pose_callback([&imu_traj](const filter::PoseOutput& o) {
+    imu_traj.poses.push_back({o.t_ns, o.T_WI});
+  });
+
+  // Sequence span for the progress bar: the IMU index is streamed, so use the camera/sonar span.
+  TimeNs t_first = -1, t_last = -1;
+  if (!reader.cam0_index().empty()) t_first = reader.cam0_index().front().t_ns, t_last = reader.cam0_index().back().t_ns;
+  if (!reader.sonar_index().empty()) {
+    t_first = t_first < 0 ? reader.sonar_index().front().t_ns : std::min(t_first, reader.sonar_index().front().t_ns);
+    t_last = std::max(t_last, reader.sonar_index().back().t_ns);
+  }
+  const auto wall0 = std::chrono::steady_clock::now();
+  Measurement m;
+  TimeNs t0 = -1, t_end = 0;
+  TimingStats read_ms;
+  for (;;) {
+    bool got;
+    {
+      ScopedTimer t(&read_ms);
+      got = reader.next(&m);
+    }
+    if (!got) break;
+    const TimeNs t = timestamp_of(m);
+    if (t0 < 0) t0 = t;
+    t_end = t;
+    if (opt.config.run.realtime) {
+      const auto due = wall0 + std::chrono::nanoseconds(t - t0);
+      std::this_thread::sleep_until(due);
+    }
+    sys.feed(m);
+    if (progress && !std::holds_alternative<ImuSample>(m) && t_last > t_first)
+      progress(std::clamp(double(t - t_first) / double(t_last - t_first), 0.0, 1.0),
+               sys.initialized() ? "" : "(initialising: " + sys.init_status() + ")");
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  r.sequence_s = t0 < 0 ? 0.0 : ns_to_sec(t_end - t0);
+  r.realtime_factor = r.wall_s > 0 ? r.sequence_s / r.wall_s : 0.0;
+  r.init_status = sys.initialized() ? "initialised at t = " + std::to_string(ns_to_sec(sys.counts().init_t_ns)) + " s"
+                                    : "never initialised: " + sys.init_status();
+  if (!sys.initialized()) warnings.push_back("the filter never initialised: " + sys.init_status());
+  r.timings.push_back({"read", read_ms});
+  r.timings.push_back({"imu", sys.imu_timing()});
+  if (const auto* v = sys.visual()) {
+    r.timings.push_back({"visual_frontend", v->frontend_timing()});
+    r.timings.push_back({"visual_update", v->update_timing()});
+  }
+  if (sys.mapper()) r.timings.push_back({"map", sys.map_timing()});
+  for (const auto& w : sys.warnings()) warnings.push_back(w);
+
+  // Outputs.
+  const fs::path out(opt.out_dir);
+  const Trajectory& traj = sys.trajectory();
+  r.poses = static_cast<long long>(traj.size());
+  write_tum((out / "trajectory.txt").string(), plain(traj));
+  write_tum((out / "trajectory_cov.txt").string(), traj);
+  write_tum((out / "trajectory_imu.txt").string(), imu_traj);
+  r.outputs = {"trajectory.txt", "trajectory_cov.txt", "trajectory_imu.txt"};
+
+  calib::CalibrationFile cal;
+  const auto& rig = reader.rig();
+  if (const auto* v = sys.visual()) {
+    for (int k = 0; k < 2; ++k) {
+      calib::SensorExtrinsic e;
+      e.name = k == 0 ? "cam0" : "cam1";
+      e.T_BS = rig.imu0.T_BS * v->msckf().T_IC(k);
+      if (const auto* b = v->msckf().extrinsic_block(k); b && sys.filter().initialized() && b->offset() >= 0)
+        e.covariance = to_right_translation_first(sys.filter().state().marginal_covariance({b}), e.T_BS.R);
+      e.time_offset_s = v->msckf().time_offset_s();
+      cal.sensors.push_back(e);
+    }
+  } else {
+    for (const auto* s : {&rig.cam0, &rig.cam1})
+      if (*s) cal.sensors.push_back({(*s)->name, (*s)->T_BS, Mat6::Zero(), ns_to_sec((*s)->time_offset_ns)});
+  }
+  if (rig.sonar0) cal.sensors.push_back({"sonar0", rig.sonar0->T_BS, Mat6::Zero(), ns_to_sec(rig.sonar0->time_offset_ns)});
+  write_calibration_yaml((out / "calibration.yaml").string(), cal);
+  r.outputs.push_back("calibration.yaml");
+
+  if (auto* mapper = sys.mapper()) {
+    mapper->finish();
+    if (opt.write_map) {
+      mapper->export_all(opt.out_dir);
+      for (const char* f : {"map.ot", "map_cloud.ply", "map_mesh.ply", "map_top.png", "map_side.png"})
+        if (fs::exists(out / f)) r.outputs.push_back(f);
+    }
+    const fs::path gt_mesh = fs::path(opt.sequence) / "world" / "mesh.ply";
+    if (fs::exists(gt_mesh)) r.map_metrics = mapper->metrics(gt_mesh.string());
+  }
+
+  // Accuracy against ground truth.
+  if (!reader.ground_truth().empty() && traj.size() >= 3) {
+    Trajectory gt;
+    for (const auto& g : reader.ground_truth()) gt.poses.push_back({g.t_ns, g.T_WI});
+    eval::EvalParams ep;
+    ep.align = r.mode == "sio" ? "se3" : "posyaw";
+    ep.max_dt_s = 0.02;
+    try {
+      r.accuracy = eval::evaluate(gt, traj, r.mode, ep);
+      // Distance travelled: ground truth over the paired span.
+      const auto& P = r.accuracy->paired.T_ref;
+      for (size_t i = 1; i < P.size(); ++i) r.path_length_m += (P[i].p - P[i - 1].p).norm();
+      r.trans_rmse_percent = r.path_length_m > 0 ? 100.0 * r.accuracy->ate.trans.rmse / r.path_length_m : 0.0;
+      if (opt.plots) {
+        eval::SequenceReport sr;
+        sr.sequence = fs::path(opt.sequence).filename().string();
+        sr.ref_path = opt.sequence;
+        sr.params = ep;
+        sr.methods.push_back(*r.accuracy);
+        eval::write_plot_data(opt.out_dir, {sr});
+        const std::string script = eval::find_plot_script(opt.argv0);
+        if (script.empty()) {
+          warnings.push_back("plots skipped: scripts/plot_eval.py not found");
+        } else {
+          const auto po = eval::run_plot_script(script, opt.out_dir);
+          if (po.ok) r.plots = po.files;
+          else warnings.push_back("plots skipped: " + po.message);
+        }
+      }
+    } catch (const InputError& e) {
+      warnings.push_back(std::string("evaluation skipped: ") + e.what());
+    }
+  }
+  r.peak_rss_mib = peak_rss_mib();
+  r.warnings = warnings;
+  r.outputs.push_back("report.json");
+  r.outputs.push_back("report.md");
+  write_run_report(opt.out_dir, opt, r, sys);
+  return r;
+}
+
+}  // namespace viso

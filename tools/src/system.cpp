@@ -1,0 +1,118 @@
+#include "viso/tools/system.h"
+
+#include <cstdio>
+
+#include "viso/core/csv.h"
+
+namespace viso {
+
+System::System(const SystemConfig& config, const RigCalibration& rig)
+    : config_(config), rig_(rig), filter_(config.filter, rig.imu0.imu.value_or(ImuNoise{})) {
+  const std::string& mode = config_.run.mode;
+  const bool use_camera = mode == "viso" || mode == "vio";
+  const bool use_sonar = mode == "viso" || mode == "sio";
+  if (use_camera) {
+    if (!rig_.cam0 || !rig_.cam1)
+      throw InputError("mode '" + mode + "' needs a stereo camera (cam0 and cam1), which this sequence lacks");
+    visual_ = std::make_unique<vision::VisualPipeline>(config_.frontend, config_.msckf, config_.vision_health, rig_);
+  }
+  if (use_sonar) {
+    if (!rig_.sonar0) throw InputError("mode '" + mode + "' needs a sonar (sonar0), which this sequence lacks");
+    warn("the sonar updater is not in this build yet: sonar scans are used for the map only");
+  }
+  if (config_.run.build_map && rig_.sonar0)
+    mapper_ = std::make_unique<map::Mapper>(config_.map, rig_.cam0 ? rig_.cam0->camera : std::nullopt);
+}
+
+System::~System() = default;
+
+void System::set_imu_pose_callback(std::function<void(const filter::PoseOutput&)> cb) {
+  filter_.set_pose_callback(std::move(cb));
+}
+
+void System::feed(const Measurement& m) {
+  if (const auto* s = std::get_if<ImuSample>(&m)) on_imu(*s);
+  else if (const auto* f = std::get_if<StereoFrame>(&m)) on_frame(*f);
+  else if (const auto* c = std::get_if<SonarScan>(&m)) on_scan(*c);
+}
+
+void System::on_imu(const ImuSample& s) {
+  ++counts_.imu;
+  ScopedTimer t(&imu_ms_);
+  const bool was_init = filter_.initialized();
+  if (!filter_.feed_imu(s)) ++counts_.imu_refused;
+  if (!was_init && filter_.initialized()) {
+    counts_.init_t_ns = s.t_ns;
+    if (visual_) visual_->attach(filter_);
+  }
+  counts_.zupts = filter_.zupt_count();
+}
+
+void System::on_frame(const StereoFrame& f) {
+  ++counts_.frames;
+  if (!visual_) {
+    if (mapper_ && filter_.initialized() && filter_.propagate_to(f.t_ns)) {
+      const Pose T_WC = filter_.state().imu().value.T_WI() * rig_.imu0.T_BS.inverse() * rig_.cam0->T_BS;
+      mapper_->add_image(f.t_ns, f.left, T_WC);
+    }
+    return;
+  }
+  if (!filter_.initialized()) ++counts_.frames_before_init;
+  visual_->process(filter_, f);
+  counts_.features_tracked += static_cast<long long>(visual_->last_tracks().observations.size());
+  const auto& st = visual_->stats();
+  counts_.visual_updates = st.updates;
+  counts_.visual_gated = st.gated_out;
+  counts_.visual_failed = st.failed;
+  for (; vision_events_seen_ < visual_->events().size(); ++vision_events_seen_) {
+    const auto& e = visual_->events()[vision_events_seen_];
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "t = %.3f s: vision %s", ns_to_sec(e.t_ns),
+                  e.lost ? "lost (too few tracked features)" : "regained");
+    warn(buf);
+  }
+  if (!filter_.initialized()) return;
+  record_pose(f.t_ns);
+  if (mapper_) {
+    const Pose T_WC = filter_.state().imu().value.T_WI() * visual_->msckf().T_IC(0);
+    mapper_->add_image(f.t_ns, f.left, T_WC);
+  }
+}
+
+void System::on_scan(const SonarScan& s) {
+  ++counts_.scans;
+  if (!filter_.initialized()) {
+    ++counts_.scans_before_init;
+    return;
+  }
+  if (!filter_.propagate_to(s.t_ns)) return;
+  if (config_.run.mode != "vio") record_pose(s.t_ns);
+  if (mapper_) {
+    ScopedTimer t(&map_ms_);
+    const Pose T_WSo = filter_.state().imu().value.T_WI() * rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
+    mapper_->add_scan(s, T_WSo);
+  }
+}
+
+void System::record_pose(TimeNs t_ns) {
+  const auto& imu = filter_.state().imu();
+  StampedPose sp;
+  sp.t_ns = t_ns;
+  sp.T_WB = imu.value.T_WI();
+  if (!trajectory_.empty() && trajectory_.poses.back().t_ns >= t_ns) return;
+  // Filter: R_true = Exp(dtheta_W) R_est (error_state.h); the trajectory's covariance is in the
+  // body frame: dtheta_B = R_est^T dtheta_W.
+  const Eigen::MatrixXd& P = filter_.state().covariance();
+  const int o = imu.offset();
+  Mat6 C;
+  C.topLeftCorner<3, 3>() = P.block<3, 3>(o + filter::ImuBlock::kTheta, o + filter::ImuBlock::kTheta);
+  C.topRightCorner<3, 3>() = P.block<3, 3>(o + filter::ImuBlock::kTheta, o + filter::ImuBlock::kP);
+  C.bottomLeftCorner<3, 3>() = P.block<3, 3>(o + filter::ImuBlock::kP, o + filter::ImuBlock::kTheta);
+  C.bottomRightCorner<3, 3>() = P.block<3, 3>(o + filter::ImuBlock::kP, o + filter::ImuBlock::kP);
+  Mat6 A = Mat6::Identity();
+  A.topLeftCorner<3, 3>() = sp.T_WB.R.transpose();
+  trajectory_.poses.push_back(sp);
+  trajectory_.covariance.push_back(A * C * A.transpose());
+}
+
+}  // namespace viso

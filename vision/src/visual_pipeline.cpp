@@ -1,0 +1,95 @@
+#include "viso/vision/visual_pipeline.h"
+
+#include "viso/core/csv.h"
+
+namespace viso::vision {
+
+StereoRigModel stereo_rig_model(const RigCalibration& rig) {
+  if (!rig.cam0 || !rig.cam1 || !rig.cam0->camera || !rig.cam1->camera)
+    throw InputError("the visual pipeline needs cam0 and cam1 with intrinsics");
+  StereoRigModel m;
+  m.T_IC0 = rig.imu0.T_BS.inverse() * rig.cam0->T_BS;  // body = IMU; T_BS(imu0) is identity in EuRoC
+  m.T_IC1 = rig.imu0.T_BS.inverse() * rig.cam1->T_BS;
+  m.fu0 = rig.cam0->camera->fu;
+  m.fu1 = rig.cam1->camera->fu;
+  m.time_offset_s = ns_to_sec(rig.cam0->time_offset_ns);
+  return m;
+}
+
+namespace {
+RigCalibration rig_in_imu_frame(RigCalibration rig) {
+  // The front-end uses T_BS; make B the IMU frame even when imu0's T_BS is not identity.
+  const Pose T_IB = rig.imu0.T_BS.inverse();
+  if (rig.cam0) rig.cam0->T_BS = T_IB * rig.cam0->T_BS;
+  if (rig.cam1) rig.cam1->T_BS = T_IB * rig.cam1->T_BS;
+  return rig;
+}
+}  // namespace
+
+VisualPipeline::VisualPipeline(const StereoFrontendParams& fe, const MsckfParams& msckf,
+                               const VisionHealthParams& health, const RigCalibration& rig)
+    : frontend_(fe, rig_in_imu_frame(rig)), msckf_(msckf, stereo_rig_model(rig)), health_(health) {}
+
+void VisualPipeline::attach(filter::Filter& f) {
+  msckf_.attach(f);
+  attached_ = true;
+}
+
+Eigen::Matrix3d VisualPipeline::rotation_prior(const filter::Filter& f, TimeNs t0, TimeNs t1) const {
+  // R_C(k-1)C(k) = R_CI R_I(k-1)I(k) R_IC, with R_I(k-1)I(k) the bias-corrected gyro integral.
+  std::vector<ImuSample> s;
+  if (t1 <= t0 || !f.imu_buffer().between(t0, t1, &s, static_cast<TimeNs>(f.params().max_extrapolate_s * 1e9)))
+    return Eigen::Matrix3d::Identity();
+  const Vec3 b_g = f.initialized() ? f.state().imu().value.b_g : Vec3::Zero();
+  Mat3 R = Mat3::Identity();
+  for (size_t i = 1; i < s.size(); ++i) {
+    const double dt = ns_to_sec(s[i].t_ns - s[i - 1].t_ns);
+    R = R * so3_exp((0.5 * (s[i].gyro_radps + s[i - 1].gyro_radps) - b_g) * dt);
+  }
+  const Mat3 R_IC = msckf_.T_IC(0).R;
+  return R_IC.transpose() * R * R_IC;
+}
+
+filter::UpdateResult VisualPipeline::process(filter::Filter& f, const StereoFrame& frame) {
+  ++stats_.measurements;
+  const Eigen::Matrix3d R_prior = have_prev_ ? rotation_prior(f, prev_t_ns_, frame.t_ns) : Eigen::Matrix3d::Identity();
+  {
+    ScopedTimer t(&frontend_ms_);
+    frontend_.process(frame, R_prior, &tracks_);
+  }
+  have_prev_ = true;
+  prev_t_ns_ = frame.t_ns;
+
+  // Tracking health: features seen in both cameras.
+  int stereo_tracked = 0;
+  for (const auto& o : tracks_.observations) stereo_tracked += o.has_right ? 1 : 0;
+  if (stereo_tracked < health_.min_tracked) {
+    ++weak_run_;
+    ++weak_frames_total_;
+    if (!lost_ && weak_run_ >= health_.lost_after_frames) {
+      lost_ = true;
+      events_.push_back({frame.t_ns, true});
+    }
+  } else {
+    weak_run_ = 0;
+    if (lost_) {
+      lost_ = false;
+      events_.push_back({frame.t_ns, false});
+    }
+  }
+
+  if (!attached_ || !f.initialized()) return {};
+  filter::UpdateResult r;
+  {
+    ScopedTimer t(&update_ms_);
+    r = msckf_.process(f, tracks_);
+  }
+  const auto& s = msckf_.stats();
+  stats_.updates = s.updates;
+  stats_.rows = s.rows;
+  stats_.gated_out = s.gated_out;
+  stats_.failed = s.failed;
+  return r;
+}
+
+}  // namespace viso::vision
