@@ -1,0 +1,58 @@
+#include "viso/sonar/sonar_residual.h"
+
+namespace viso::sonar {
+namespace {
+
+// q = T_WI T_ISo P and its Jacobians w.r.t. the clone and the extrinsic (error_state.h).
+struct Chain {
+  Vec3 q_W;
+  Mat36 d_q_d_T;
+  Mat36 d_q_d_ext;
+  Mat3 A;  // d q / d P = R_WI R_ISo
+};
+
+Chain chain(const Pose& T_WI, const Pose& T_ISo, const Vec3& P_So) {
+  Chain c;
+  const Vec3 RP_I = T_ISo.R * P_So;
+  const Vec3 q_I = RP_I + T_ISo.p;
+  c.q_W = T_WI.R * q_I + T_WI.p;
+  c.d_q_d_T << -skew(T_WI.R * q_I), Mat3::Identity();
+  c.d_q_d_ext << -T_WI.R * skew(RP_I), T_WI.R;
+  c.A = T_WI.R * T_ISo.R;
+  return c;
+}
+
+}  // namespace
+
+PointResidual point_to_point_residual(const Pose& T_WIk, const Pose& T_WIi, const Pose& T_ISo,
+                                      const SurfaceFeature& f_k, const SurfaceFeature& f_i) {
+  const Chain k = chain(T_WIk, T_ISo, f_k.p_So);
+  const Chain i = chain(T_WIi, T_ISo, f_i.p_So);
+  PointResidual r;
+  r.E = k.q_W - i.q_W;
+  r.d_E_d_Tk = k.d_q_d_T;
+  r.d_E_d_Ti = -i.d_q_d_T;
+  r.d_E_d_TISo = k.d_q_d_ext - i.d_q_d_ext;
+  r.cov = k.A * f_k.cov_So * k.A.transpose() + i.A * f_i.cov_So * i.A.transpose();
+  return r;
+}
+
+PlaneResidual point_to_plane_residual(const Pose& T_WIk, const Pose& T_WIi, const Pose& T_ISo,
+                                      const SurfaceFeature& f_k, const SurfaceFeature& f_i) {
+  const PointResidual p = point_to_point_residual(T_WIk, T_WIi, T_ISo, f_k, f_i);
+  const Vec3 n_I = T_ISo.R * f_k.n_So;
+  const Vec3 n_W = T_WIk.R * n_I;
+  PlaneResidual r;
+  r.e = n_W.dot(p.E);
+  // d n_W: dtheta_W of clone k gives -[n_W]x, dtheta_I of the extrinsic -R_WIk [n_I]x.
+  const Eigen::RowVector3d Et = p.E.transpose();
+  r.d_e_d_Tk = n_W.transpose() * p.d_E_d_Tk;
+  r.d_e_d_Tk.head<3>() += -Et * skew(n_W);
+  r.d_e_d_Ti = n_W.transpose() * p.d_E_d_Ti;
+  r.d_e_d_TISo = n_W.transpose() * p.d_E_d_TISo;
+  r.d_e_d_TISo.head<3>() += -Et * T_WIk.R * skew(n_I);
+  r.var = n_W.dot(p.cov * n_W);
+  return r;
+}
+
+}  // namespace viso::sonar

@@ -1,0 +1,83 @@
+// Sonar residual (III-C.4) Jacobians against numerical differentiation, in the filter's
+// error-state convention (left rotation error, additive position).
+#include <catch2/catch.hpp>
+
+#include <functional>
+
+#include "viso/sonar/sonar_residual.h"
+
+using namespace viso;
+using namespace viso::sonar;
+
+namespace {
+
+// T ⊞ d with d = [dtheta, dp] (error_state.h).
+Pose boxplus(const Pose& T, const Eigen::Matrix<double, 6, 1>& d) {
+  return Pose(so3_exp(d.head<3>()) * T.R, T.p + d.tail<3>());
+}
+
+template <int Rows>
+Eigen::Matrix<double, Rows, 6> numeric(const std::function<Eigen::Matrix<double, Rows, 1>(const Pose&)>& f,
+                                       const Pose& T) {
+  Eigen::Matrix<double, Rows, 6> J;
+  const double h = 1e-6;
+  for (int j = 0; j < 6; ++j) {
+    Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+    d(j) = h;
+    const auto fp = f(boxplus(T, d));
+    d(j) = -h;
+    J.col(j) = (fp - f(boxplus(T, d))) / (2 * h);
+  }
+  return J;
+}
+
+}  // namespace
+
+TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[sonar][residual]") {
+  const Pose T_WIk(so3_exp(Vec3(0.1, -0.3, 1.2)), Vec3(1.0, 2.0, -0.5));
+  const Pose T_WIi(so3_exp(Vec3(0.15, -0.25, 1.3)), Vec3(1.3, 2.2, -0.45));
+  const Pose T_ISo(so3_exp(Vec3(1.5, 0.1, -0.2)), Vec3(0.2, 0.05, -0.1));
+  SurfaceFeature fk, fi;
+  fk.p_So = Vec3(4.0, 0.5, 1.0);
+  fk.n_So = Vec3(-0.9, 0.2, -0.3).normalized();
+  fk.cov_So = Vec3(0.01, 0.004, 0.0001).asDiagonal();
+  fi.p_So = Vec3(3.7, 0.3, 1.1);  // not exactly the same point: E != 0 tests the full Jacobian
+  fi.n_So = fk.n_So;
+  fi.cov_So = Vec3(0.002, 0.003, 0.0005).asDiagonal();
+
+  const PointResidual r = point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+  CHECK(r.E.isApprox((T_WIk * (T_ISo * fk.p_So)) - (T_WIi * (T_ISo * fi.p_So))));
+  using V3 = Eigen::Matrix<double, 3, 1>;
+  const auto Jk = numeric<3>([&](const Pose& T) -> V3 { return point_to_point_residual(T, T_WIi, T_ISo, fk, fi).E; }, T_WIk);
+  const auto Ji = numeric<3>([&](const Pose& T) -> V3 { return point_to_point_residual(T_WIk, T, T_ISo, fk, fi).E; }, T_WIi);
+  const auto Je = numeric<3>([&](const Pose& T) -> V3 { return point_to_point_residual(T_WIk, T_WIi, T, fk, fi).E; }, T_ISo);
+  CHECK((r.d_E_d_Tk - Jk).norm() < 1e-6);
+  CHECK((r.d_E_d_Ti - Ji).norm() < 1e-6);
+  CHECK((r.d_E_d_TISo - Je).norm() < 1e-6);
+  // Covariance: the features' covariances moved into W (a rotation keeps the trace).
+  CHECK(r.cov.trace() == Approx(fk.cov_So.trace() + fi.cov_So.trace()));
+
+  const PlaneResidual q = point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+  using V1 = Eigen::Matrix<double, 1, 1>;
+  const auto Pk = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T, T_WIi, T_ISo, fk, fi).e); }, T_WIk);
+  const auto Pi = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T, T_ISo, fk, fi).e); }, T_WIi);
+  const auto Pe = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T_WIi, T, fk, fi).e); }, T_ISo);
+  CHECK((q.d_e_d_Tk - Pk).norm() < 1e-6);
+  CHECK((q.d_e_d_Ti - Pi).norm() < 1e-6);
+  CHECK((q.d_e_d_TISo - Pe).norm() < 1e-6);
+  const Vec3 n_W = T_WIk.R * T_ISo.R * fk.n_So;
+  CHECK(q.e == Approx(n_W.dot(r.E)));
+  CHECK(q.var == Approx(n_W.dot(r.cov * n_W)));
+}
+
+TEST_CASE("sonar residual vanishes for the same world point", "[sonar][residual]") {
+  const Pose T_WIk(so3_exp(Vec3(0.0, 0.1, 0.2)), Vec3(0.0, 0.0, 0.0));
+  const Pose T_WIi(so3_exp(Vec3(0.05, 0.1, 0.3)), Vec3(0.4, -0.1, 0.05));
+  const Pose T_ISo(so3_exp(Vec3(0.0, 0.3, 0.0)), Vec3(0.3, 0.0, 0.1));
+  SurfaceFeature fk, fi;
+  fk.p_So = Vec3(5.0, -1.0, 0.7);
+  const Vec3 p_W = T_WIk * (T_ISo * fk.p_So);
+  fi.p_So = (T_WIi * T_ISo).inverse() * p_W;
+  CHECK(point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi).E.norm() < 1e-12);
+  CHECK(std::abs(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e) < 1e-12);
+}
