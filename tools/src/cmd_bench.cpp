@@ -1,16 +1,90 @@
-// `viso bench`: placeholder until its issue lands; says so clearly and fails.
+// `viso bench`: the benchmark entry point (not part of ctest). Simulates a sequence (timing the
+// simulator), then replays it through each mode on one core and prints time per stage (mean,
+// p99), the real-time factor and peak memory.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <memory>
+#include <opencv2/core/utility.hpp>
 
+#include "viso/sim/presets.h"
+#include "viso/sim/simulate.h"
 #include "viso/tools/commands.h"
+#include "viso/tools/progress.h"
+#include "viso/tools/run.h"
+
+namespace fs = std::filesystem;
 
 namespace viso::cli {
+namespace {
+
+struct BenchArgs {
+  std::string seq;
+  std::string out = "out/bench";
+  std::string preset = "tank_normal";
+  double duration_s = 60.0;
+  std::vector<std::string> modes = {"vio", "viso", "sio"};
+  int threads = 1;
+};
+
+int run_bench(const BenchArgs& a) {
+  cv::setNumThreads(a.threads);
+  std::string seq = a.seq;
+  if (seq.empty()) {
+    seq = (fs::path(a.out) / ("sequence_" + a.preset)).string();
+    fs::remove_all(seq);
+    sim::SimConfig sc = sim::make_preset(a.preset);
+    sc.duration_s = a.duration_s;
+    ProgressBar bar("bench: simulating " + a.preset);
+    const auto s = sim::simulate_sequence(sc, seq, [&bar](double f, const char* st) { bar.update(f, st); });
+    bar.finish();
+    std::printf("simulator (%s, %.0f s, %d threads): %lld stereo pairs, %lld sonar scans, %lld IMU samples\n",
+                a.preset.c_str(), a.duration_s, sc.threads, s.stereo_frames, s.sonar_scans, s.imu_samples);
+    std::printf("  total %.1f s (world %.1f, imu %.1f, camera %.1f, sonar %.1f); %.2f s per simulated second\n",
+                s.seconds_total, s.seconds_world, s.seconds_imu, s.seconds_camera, s.seconds_sonar,
+                s.seconds_total / a.duration_s);
+  }
+  std::printf("pipeline on %s, OpenCV threads %d\n", seq.c_str(), a.threads);
+  for (const auto& mode : a.modes) {
+    RunOptions o;
+    o.sequence = seq;
+    o.out_dir = (fs::path(a.out) / mode).string();
+    o.config.run.mode = mode;
+    o.config.run.build_map = mode != "vio";
+    o.plots = false;
+    const RunResult r = run_sequence(o);
+    std::printf("%s: %.1f s of data in %.2f s = %.1fx real time, peak memory %.0f MiB\n", mode.c_str(), r.sequence_s,
+                r.wall_s, r.realtime_factor, r.peak_rss_mib);
+    for (const auto& t : r.timings)
+      if (t.stats.count())
+        std::printf("  %-16s n %6zu  mean %8.3f ms  p99 %8.3f ms  total %8.1f ms\n", t.stage.c_str(), t.stats.count(),
+                    t.stats.mean_ms(), t.stats.p99_ms(), t.stats.total_ms());
+    if (r.accuracy)
+      std::printf("  accuracy: translation RMSE %.4f m (%.3f %% of %.1f m), rotation RMSE %.3f deg\n",
+                  r.accuracy->ate.trans.rmse, r.trans_rmse_percent, r.path_length_m, r.accuracy->ate.rot.rmse);
+  }
+  return 0;
+}
+
+}  // namespace
 
 void register_bench(CLI::App& app, ExitCode& rc) {
-  auto* cmd = app.add_subcommand("bench", "(not yet implemented)");
-  cmd->allow_extras();
-  cmd->callback([&rc]() {
-    std::cerr << "viso bench: not yet implemented in this version of VISO-F\n";
-    rc.value = 2;
+  auto a = std::make_shared<BenchArgs>();
+  auto* cmd = app.add_subcommand("bench", "Benchmarks: simulator speed, time per stage per mode, real-time factor, memory");
+  cmd->add_option("--seq", a->seq, "existing sequence to replay (default: simulate one)");
+  cmd->add_option("--out", a->out, "working folder")->capture_default_str();
+  cmd->add_option("--preset", a->preset, "simulator preset when simulating")->capture_default_str();
+  cmd->add_option("--duration", a->duration_s, "seconds to simulate")->capture_default_str();
+  cmd->add_option("--modes", a->modes, "modes to run")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "OpenCV threads (1 = the one-core figure)")->capture_default_str();
+  cmd->callback([&rc, a]() {
+    try {
+      rc.value = run_bench(*a);
+    } catch (const std::exception& e) {
+      std::cerr << "viso bench: " << e.what() << "\n";
+      rc.value = 1;
+    }
   });
 }
 

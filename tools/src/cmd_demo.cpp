@@ -1,16 +1,153 @@
-// `viso demo`: placeholder until its issue lands; says so clearly and fails.
+// `viso demo [--out DIR]`: simulate a default tank sequence, run VISO, VIO and SIO on it,
+// evaluate them together, build the map and mesh, and write one report.md with the comparison
+// table, the plots, the map renders and where everything is.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <memory>
 
+#include "viso/core/csv.h"
+#include "viso/core/trajectory_io.h"
+#include "viso/sim/presets.h"
+#include "viso/sim/simulate.h"
 #include "viso/tools/commands.h"
+#include "viso/tools/eval_report.h"
+#include "viso/tools/progress.h"
+#include "viso/tools/run.h"
+
+namespace fs = std::filesystem;
 
 namespace viso::cli {
+namespace {
+
+struct DemoArgs {
+  std::string out = "out/demo";
+  std::string preset = "tank_normal";
+  double duration_s = 30.0;
+  int seed = 1;
+  bool keep = false;
+};
+
+int run_demo(const DemoArgs& a, const std::string& argv0) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path out(a.out);
+  fs::create_directories(out);
+  const fs::path seq = out / "sequence";
+
+  // 1. Simulate.
+  sim::SimConfig sc = sim::make_preset(a.preset);
+  sc.duration_s = a.duration_s;
+  sc.seed = static_cast<unsigned>(a.seed);
+  if (!a.keep || !fs::exists(seq / "mav0")) {
+    fs::remove_all(seq);
+    ProgressBar bar("demo: simulating " + a.preset);
+    sim::simulate_sequence(sc, seq.string(), [&bar](double f, const char* stage) { bar.update(f, stage); });
+  }
+
+  // 2. Run the three modes.
+  std::vector<RunResult> results;
+  const std::vector<std::string> modes = {"viso", "vio", "sio"};
+  for (const auto& mode : modes) {
+    RunOptions o;
+    o.sequence = seq.string();
+    o.out_dir = (out / mode).string();
+    o.config.run.mode = mode;
+    o.config.run.build_map = mode == "viso";
+    o.plots = false;
+    o.argv0 = argv0;
+    ProgressBar bar("demo: running " + mode);
+    results.push_back(run_sequence(o, [&bar](double f, const std::string& s) { bar.update(f, s); }));
+  }
+
+  // 3. Evaluate together.
+  eval::SequenceReport sr;
+  sr.sequence = a.preset;
+  sr.ref_path = (seq / "mav0" / "state_groundtruth_estimate0" / "data.csv").string();
+  sr.params.align = "posyaw";
+  sr.params.max_dt_s = 0.02;
+  const Trajectory gt = read_trajectory(sr.ref_path);
+  for (size_t i = 0; i < modes.size(); ++i) {
+    const std::string est = (out / modes[i] / "trajectory.txt").string();
+    try {
+      auto m = eval::evaluate(gt, read_trajectory(est), modes[i] == "viso" ? "VISO" : modes[i] == "vio" ? "VIO" : "SIO",
+                              sr.params);
+      m.est_path = est;
+      sr.methods.push_back(std::move(m));
+    } catch (const std::exception& e) {
+      sr.warnings.push_back(modes[i] + ": not evaluated: " + e.what());
+    }
+  }
+  const fs::path ev = out / "evaluation";
+  const auto plots = eval::write_evaluation(ev.string(), {sr}, true);
+
+  // 4. One report.
+  std::ofstream md(out / "report.md");
+  md << "# VISO-F demo\n\n";
+  md << "Simulated `" << a.preset << "` sequence, " << a.duration_s << " s, seed " << a.seed
+     << " (folder `sequence/`, ground truth in `sequence/mav0/state_groundtruth_estimate0`).\n\n";
+  md << "## Accuracy (translation RMSE m, rotation RMSE deg; 4-DoF position + yaw alignment)\n\n";
+  md << eval::format_table({sr}) << "\n";
+  md << "| mode | % of distance | real-time factor | poses | warnings |\n|---|---|---|---|---|\n";
+  for (size_t i = 0; i < results.size(); ++i) {
+    const auto& r = results[i];
+    md << "| " << modes[i] << " | " << r.trans_rmse_percent << " | " << r.realtime_factor << "x | " << r.poses << " | "
+       << r.warnings.size() << " |\n";
+  }
+  md << "\n";
+  if (plots.ok) {
+    md << "## Plots\n\n";
+    for (const auto& p : plots.files) md << "![" << p << "](evaluation/" << p << ")\n";
+  } else {
+    md << "Plots not drawn: " << plots.message << "\n";
+  }
+  const auto& v = results[0];
+  if (v.map_metrics) {
+    md << "\n## Dense map (VISO poses)\n\n";
+    md << "Accuracy mean " << v.map_metrics->accuracy_mean_m << " m, median " << v.map_metrics->accuracy_median_m
+       << " m; completeness " << 100 * v.map_metrics->completeness << " %; colour error "
+       << v.map_metrics->colour_error_mean << " (0-255).\n\n";
+  }
+  for (const char* png : {"map_top.png", "map_side.png"})
+    if (fs::exists(out / "viso" / png)) md << "![" << png << "](viso/" << png << ")\n";
+  md << "\n## Warnings per mode\n\n";
+  for (size_t i = 0; i < results.size(); ++i) {
+    md << "- " << modes[i] << ": " << results[i].warnings.size() << " warnings";
+    for (size_t k = 0; k < results[i].warnings.size() && k < 3; ++k) md << "; " << results[i].warnings[k];
+    md << "\n";
+  }
+  md << "\n## Where everything is\n\n- `viso/`, `vio/`, `sio/`: each run's trajectory, calibration.yaml, report\n"
+        "- `viso/map.ot`, `viso/map_cloud.ply`, `viso/map_mesh.ply`: the dense map\n"
+        "- `evaluation/`: the comparison report and plots\n";
+  md.close();
+
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("\n%s\n", eval::format_table({sr}).c_str());
+  std::printf("demo finished in %.1f s. Report: %s\n", wall, (out / "report.md").string().c_str());
+  std::printf("  runs: %s/{viso,vio,sio}/  map: %s/viso/map_mesh.ply  plots: %s/evaluation/plots/\n", a.out.c_str(),
+              a.out.c_str(), a.out.c_str());
+  return 0;
+}
+
+}  // namespace
 
 void register_demo(CLI::App& app, ExitCode& rc) {
-  auto* cmd = app.add_subcommand("demo", "(not yet implemented)");
-  cmd->allow_extras();
-  cmd->callback([&rc]() {
-    std::cerr << "viso demo: not yet implemented in this version of VISO-F\n";
-    rc.value = 2;
+  auto a = std::make_shared<DemoArgs>();
+  auto argv0 = std::make_shared<std::string>(app.get_name());
+  auto* cmd = app.add_subcommand("demo", "Simulate a tank sequence, run VISO/VIO/SIO, evaluate, map, write report.md");
+  cmd->add_option("--out", a->out, "output folder")->capture_default_str();
+  cmd->add_option("--preset", a->preset, "simulator preset")->capture_default_str();
+  cmd->add_option("--duration", a->duration_s, "seconds to simulate")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "random seed")->capture_default_str();
+  cmd->add_flag("--keep-sequence", a->keep, "reuse an already simulated sequence in OUT/sequence");
+  cmd->callback([&rc, a, argv0]() {
+    try {
+      rc.value = run_demo(*a, *argv0);
+    } catch (const std::exception& e) {
+      std::cerr << "viso demo: " << e.what() << "\n";
+      rc.value = 1;
+    }
   });
 }
 
