@@ -65,13 +65,12 @@ std::string format_table(const std::vector<SequenceReport>& sequences) {
   for (const auto& s : sequences)
     for (const auto& m : s.methods)
       if (seen.insert(m.name).second) methods.push_back(m.name);
-  std::string head = "| method |", rule = "|---|", sub = "| |";
+  std::string head = "| method |", rule = "|---|";
   for (const auto& s : sequences) {
-    head += " " + s.sequence + " | |";
+    head += " " + s.sequence + " trans. RMSE (m) | " + s.sequence + " rot. RMSE (deg) |";
     rule += "---:|---:|";
-    sub += " trans. RMSE (m) | rot. RMSE (deg) |";
   }
-  std::string out = head + "\n" + rule + "\n" + sub + "\n";
+  std::string out = head + "\n" + rule + "\n";
   for (const auto& name : methods) {
     out += "| " + name + " |";
     for (const auto& s : sequences) {
