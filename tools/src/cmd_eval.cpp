@@ -55,11 +55,15 @@ int run_eval(const EvalArgs& a) {
     return 1;
   }
   eval::parse_alignment(a.params.align);  // fail early on a bad name
+  // A sequence folder stands for its ground truth.
+  const std::string ref_path = fs::is_directory(a.ref)
+                                   ? (fs::path(a.ref) / "mav0" / "state_groundtruth_estimate0" / "data.csv").string()
+                                   : a.ref;
   eval::SequenceReport seq;
-  seq.sequence = a.sequence.empty() ? sequence_name(a.ref) : a.sequence;
-  seq.ref_path = a.ref;
+  seq.sequence = a.sequence.empty() ? sequence_name(ref_path) : a.sequence;
+  seq.ref_path = ref_path;
   seq.params = a.params;
-  const Trajectory ref = read_reporting(a.ref, a.ref_format, &seq.warnings);
+  const Trajectory ref = read_reporting(ref_path, a.ref_format, &seq.warnings);
   std::set<std::string> used;
   for (size_t i = 0; i < a.est.size(); ++i) {
     std::string name = a.names.empty() ? fs::path(a.est[i]).stem().string() : a.names[i];
@@ -86,16 +90,7 @@ int run_eval(const EvalArgs& a) {
   }
   if (a.out.empty()) return 0;
 
-  eval::write_plot_data(a.out, all);
-  eval::PlotOutcome plots;
-  std::string note;
-  if (a.no_plots) {
-    note = "Plots were not requested (--no-plots).";
-  } else {
-    plots = eval::run_plot_script(eval::find_plot_script(), a.out);
-    if (!plots.ok) note = "No plots: " + plots.message;
-  }
-  eval::write_report(a.out, all, plots.files, note);
+  const eval::PlotOutcome plots = eval::write_evaluation(a.out, all, !a.no_plots);
   std::printf("\nwrote %s/report.md, %s/report.json", a.out.c_str(), a.out.c_str());
   for (const auto& f : plots.files) std::printf(", %s/%s", a.out.c_str(), f.c_str());
   std::printf("\n");
@@ -111,7 +106,7 @@ int run_eval(const EvalArgs& a) {
 void register_eval(CLI::App& app, ExitCode& rc) {
   auto a = std::make_shared<EvalArgs>();  // outlives parse, owned by the callback
   auto* cmd = app.add_subcommand("eval", "Evaluate trajectories against ground truth: ATE, RPE, table, report, plots");
-  cmd->add_option("--ref", a->ref, "ground truth (TUM .txt, EuRoC .csv or KITTI)")->required();
+  cmd->add_option("--ref", a->ref, "ground truth: TUM .txt, EuRoC .csv, KITTI, or a sequence folder (its mav0 ground truth)")->required();
   cmd->add_option("--est", a->est, "one or more estimates (TUM, EuRoC CSV or KITTI)")->required();
   cmd->add_option("--names", a->names, "a name per estimate, for the table (default: file names)");
   cmd->add_option("--sequence", a->sequence, "sequence name for the table (default: from the --ref path)");

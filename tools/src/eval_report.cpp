@@ -25,8 +25,8 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
-std::string stats_row(const std::string& what, const ErrorStats& s) {
-  std::string r = "| " + what + " | " + std::to_string(s.count);
+std::string stats_row(const std::string& method, const std::string& what, const ErrorStats& s) {
+  std::string r = "| " + method + " | " + what + " | " + std::to_string(s.count);
   for (double v : {s.rmse, s.mean, s.median, s.std, s.min, s.max}) r += " | " + fmt("%.4f", v);
   return r + " |\n";
 }
@@ -137,6 +137,32 @@ nlohmann::json to_json(const SequenceReport& s) {
   return j;
 }
 
+std::string format_markdown_section(const SequenceReport& s, const std::string& heading) {
+  std::ostringstream md;
+  md << heading << " " << s.sequence << "\n\n";
+  md << "Reference `" << s.ref_path << "`; alignment " << s.params.align << ", association max dt "
+     << s.params.max_dt_s << " s, RPE delta " << s.params.rpe_delta_m << " m along the estimate's path.\n\n";
+  md << "| method | metric | n | rmse | mean | median | std | min | max |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& m : s.methods) {
+    md << stats_row(m.name, "ATE trans. (m)", m.ate.trans) << stats_row(m.name, "ATE rot. (deg)", m.ate.rot)
+       << stats_row(m.name, "RPE trans. (m)", m.rpe.trans) << stats_row(m.name, "RPE rot. (deg)", m.rpe.rot);
+  }
+  md << "\n";
+  for (const auto& m : s.methods) {
+    md << "- " << m.name << ": `" << m.est_path << "`, " << m.paired.size() << " of " << m.est_poses
+       << " poses matched, path " << fmt("%.1f", m.path_length_m) << " m, alignment scale "
+       << fmt("%.4f", m.paired.T_ref_est.s) << ", " << m.rpe.pairs.size() << " RPE pairs";
+    if (m.nees)
+      md << "; NEES mean " << fmt("%.2f", m.nees->mean_pose) << " (6 DoF, expected 6), position "
+         << fmt("%.2f", m.nees->mean_pos) << " (expected 3), " << fmt("%.0f", 100 * m.nees->inside95_pose)
+         << "% inside the 95% bound";
+    md << "\n";
+  }
+  for (const auto& w : s.warnings) md << "- warning: " << w << "\n";
+  md << "\n";
+  return md.str();
+}
+
 void write_report(const std::string& out_dir, const std::vector<SequenceReport>& sequences,
                   const std::vector<std::string>& plots, const std::string& plot_note) {
   std::error_code ec;
@@ -155,33 +181,23 @@ void write_report(const std::string& out_dir, const std::vector<SequenceReport>&
   md << "# Trajectory evaluation\n\n";
   md << "Absolute trajectory error (ATE) after alignment: translation RMSE (m) and rotation RMSE (deg).\n\n";
   md << format_table(sequences) << "\n";
-  for (const auto& s : sequences) {
-    md << "## " << s.sequence << "\n\n";
-    md << "Reference `" << s.ref_path << "`; alignment " << s.params.align << ", association max dt "
-       << s.params.max_dt_s << " s, RPE delta " << s.params.rpe_delta_m << " m along the estimate's path.\n\n";
-    md << "| method | metric | n | rmse | mean | median | std | min | max |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
-    for (const auto& m : s.methods) {
-      md << stats_row(m.name + "| ATE trans. (m)", m.ate.trans) << stats_row(m.name + "| ATE rot. (deg)", m.ate.rot)
-         << stats_row(m.name + "| RPE trans. (m)", m.rpe.trans) << stats_row(m.name + "| RPE rot. (deg)", m.rpe.rot);
-    }
-    md << "\n";
-    for (const auto& m : s.methods) {
-      md << "- " << m.name << ": `" << m.est_path << "`, " << m.paired.size() << " of " << m.est_poses
-         << " poses matched, path " << fmt("%.1f", m.path_length_m) << " m, alignment scale "
-         << fmt("%.4f", m.paired.T_ref_est.s) << ", " << m.rpe.pairs.size() << " RPE pairs";
-      if (m.nees)
-        md << "; NEES mean " << fmt("%.2f", m.nees->mean_pose) << " (6 DoF, expected 6), position "
-           << fmt("%.2f", m.nees->mean_pos) << " (expected 3), " << fmt("%.0f", 100 * m.nees->inside95_pose)
-           << "% inside the 95% bound";
-      md << "\n";
-    }
-    for (const auto& w : s.warnings) md << "- warning: " << w << "\n";
-    md << "\n";
-  }
+  for (const auto& s : sequences) md << format_markdown_section(s);
   md << "## Plots\n\n";
   if (plots.empty()) md << (plot_note.empty() ? "No plots were drawn." : plot_note) << "\n";
   for (const auto& p : plots) md << "![" << fs::path(p).stem().string() << "](" << p << ")\n\n";
   write_file(fs::path(out_dir) / "report.md", md.str());
+}
+
+PlotOutcome write_evaluation(const std::string& out_dir, const std::vector<SequenceReport>& sequences, bool plots) {
+  write_plot_data(out_dir, sequences);
+  PlotOutcome r;
+  if (plots) {
+    r = run_plot_script(find_plot_script(), out_dir);
+  } else {
+    r.message = "plots were not requested";
+  }
+  write_report(out_dir, sequences, r.files, r.ok ? std::string() : "No plots: " + r.message + ".");
+  return r;
 }
 
 }  // namespace viso::eval

@@ -61,6 +61,10 @@ struct SequenceReport {
 // rotation RMSE (deg), as a Markdown table. Methods missing on a sequence show "-".
 std::string format_table(const std::vector<SequenceReport>& sequences);
 
+// One sequence's details (per-method ATE/RPE statistics, matches, NEES, warnings) as Markdown,
+// under `heading` + " " + sequence, for embedding in another report (viso run, viso demo).
+std::string format_markdown_section(const SequenceReport& s, const std::string& heading = "##");
+
 nlohmann::json to_json(const MethodResult& m, bool with_series = false);
 nlohmann::json to_json(const SequenceReport& s);
 
@@ -86,5 +90,10 @@ std::string find_plot_script(const std::string& argv0 = {});
 // Runs `python3 script out_dir` (python from $VISO_PYTHON, else /usr/bin/python3) on the data that
 // write_plot_data left in out_dir; checks matplotlib first. PNGs go to out_dir/plots/.
 PlotOutcome run_plot_script(const std::string& script, const std::string& out_dir);
+
+// The whole of `viso eval --out`: write_plot_data, run_plot_script (when plots), write_report.
+// The outcome says whether the plots were drawn and why not; report.md/json are written either way.
+PlotOutcome write_evaluation(const std::string& out_dir, const std::vector<SequenceReport>& sequences,
+                             bool plots = true);
 
 }  // namespace viso::eval
