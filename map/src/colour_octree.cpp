@@ -5,6 +5,34 @@
 #include <stdexcept>
 
 namespace viso::map {
+namespace {
+
+// Morton (z-order) code of a key: sorting updates by it makes consecutive octree descents share
+// their path, which is what keeps free-space carving cheap.
+inline std::uint64_t spread16(std::uint64_t v) {
+  v &= 0xffff;
+  v = (v | (v << 16)) & 0x0000ff0000ffULL;
+  v = (v | (v << 8)) & 0x00f00f00f00fULL;
+  v = (v | (v << 4)) & 0x0c30c30c30c3ULL;
+  v = (v | (v << 2)) & 0x249249249249ULL;
+  return v;
+}
+inline std::uint64_t morton(const octomap::OcTreeKey& k) {
+  return spread16(k[0]) | (spread16(k[1]) << 1) | (spread16(k[2]) << 2);
+}
+inline std::uint16_t compact16(std::uint64_t v) {
+  v &= 0x249249249249ULL;
+  v = (v | (v >> 2)) & 0x0c30c30c30c3ULL;
+  v = (v | (v >> 4)) & 0x00f00f00f00fULL;
+  v = (v | (v >> 8)) & 0x0000ff0000ffULL;
+  v = (v | (v >> 16)) & 0xffff;
+  return static_cast<std::uint16_t>(v);
+}
+inline octomap::OcTreeKey unmorton(std::uint64_t m) {
+  return octomap::OcTreeKey(compact16(m), compact16(m >> 1), compact16(m >> 2));
+}
+
+}  // namespace
 
 ColourOctree::ColourOctree(const OctreeParams& params) : params_(params) {
   if (!(params.resolution_m > 1e-4 && params.resolution_m < 100.0))
@@ -19,7 +47,7 @@ ColourOctree::ColourOctree(const OctreeParams& params) : params_(params) {
 InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const Eigen::Vector3d& p_SoinW) {
   InsertStats st;
   hit_keys_.clear();
-  free_keys_.clear();
+  free_morton_.clear();
   hit_list_.clear();
   hit_points_.clear();
   const octomap::point3d origin(p_SoinW.x(), p_SoinW.y(), p_SoinW.z());
@@ -27,7 +55,11 @@ InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const
   for (const ColouredPoint& cp : points) {
     if (!tree_->coordToKeyChecked(cp.p_W.x(), cp.p_W.y(), cp.p_W.z(), k)) continue;  // outside the key range
     ++st.points;
-    ColourSum& s = colours_[k];
+    VoxelStats& s = stats_[k];
+    const octomap::point3d c = tree_->keyToCoord(k);
+    s.dp[0] += cp.p_W.x() - c.x();
+    s.dp[1] += cp.p_W.y() - c.y();
+    s.dp[2] += cp.p_W.z() - c.z();
     if (cp.from_camera) {
       for (int c = 0; c < 3; ++c) s.cam[c] += cp.rgb[c];
       ++s.n_cam;
@@ -54,14 +86,21 @@ InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const
       if (len > max_len) start = end - d * (max_len / len);
       if (!tree_->computeRayKeys(start, end, ray_)) continue;
       ++st.carved_rays;
-      for (const auto& rk : ray_)
-        if (!hit_keys_.count(rk)) free_keys_.insert(rk);
+      for (const auto& rk : ray_) free_morton_.push_back(morton(rk));
     }
   }
-  st.free_voxels = static_cast<int>(free_keys_.size());
+  std::sort(free_morton_.begin(), free_morton_.end());
+  free_morton_.erase(std::unique(free_morton_.begin(), free_morton_.end()), free_morton_.end());
   // Lazy updates (inner nodes refreshed by sync() / the periodic prune): misses first, then hits,
-  // as octomap::OccupancyOcTreeBase::insertPointCloud does.
-  for (const auto& fk : free_keys_) tree_->updateNode(fk, false, true);
+  // as octomap::OccupancyOcTreeBase::insertPointCloud does; a voxel hit in this scan is not also
+  // counted as a miss.
+  for (std::uint64_t m : free_morton_) {
+    const octomap::OcTreeKey fk = unmorton(m);
+    if (hit_keys_.count(fk)) continue;
+    tree_->updateNode(fk, false, true);
+    ++st.free_voxels;
+  }
+  std::sort(hit_list_.begin(), hit_list_.end(), [](const auto& a, const auto& b) { return morton(a) < morton(b); });
   for (const auto& hk : hit_list_) tree_->updateNode(hk, true, true);
 
   ++scans_;
@@ -72,11 +111,14 @@ InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const
   return st;
 }
 
-Rgb ColourOctree::mean_colour(const octomap::OcTreeKey& k, bool* from_camera) const {
+Rgb ColourOctree::mean_colour(const octomap::OcTreeKey& k, bool* from_camera, Eigen::Vector3f* mean_offset) const {
   *from_camera = false;
-  const auto it = colours_.find(k);
-  if (it == colours_.end()) return {128, 128, 128};
-  const ColourSum& s = it->second;
+  if (mean_offset) mean_offset->setZero();
+  const auto it = stats_.find(k);
+  if (it == stats_.end()) return {128, 128, 128};
+  const VoxelStats& s = it->second;
+  const std::uint32_t n = s.n_cam + s.n_grey;
+  if (mean_offset && n > 0) *mean_offset = Eigen::Vector3f(s.dp[0], s.dp[1], s.dp[2]) / static_cast<float>(n);
   if (s.n_cam > 0) {
     *from_camera = true;
     Rgb c;
@@ -107,7 +149,9 @@ std::vector<MapVoxel> ColourOctree::occupied_voxels() const {
           const octomap::point3d c = tree_->keyToCoord(v.key);
           v.centre_W = Eigen::Vector3f(c.x(), c.y(), c.z());
           v.occupancy = occ;
-          v.rgb = mean_colour(v.key, &cam);
+          Eigen::Vector3f offset;
+          v.rgb = mean_colour(v.key, &cam, &offset);
+          v.point_W = v.centre_W + offset;
           v.from_camera = cam;
           out.push_back(v);
         }

@@ -106,10 +106,11 @@ void colourise_scan(const SonarScan& scan, const Pose& T_WSo, const CameraView* 
     z = std::min(z, depth[i]);
   }
   const float margin = static_cast<float>(params.zbuffer_margin_m);
+  const float margin_rel = static_cast<float>(params.zbuffer_margin_rel);
   for (size_t i = 0; i < out->size(); ++i) {
     if (depth[i] < 0.0f) continue;
     const float z = zbuf[static_cast<size_t>(px[i].y() / cell) * zw + static_cast<size_t>(px[i].x() / cell)];
-    if (depth[i] > z + margin) continue;  // hidden behind a nearer sonar return
+    if (depth[i] > z + std::max(margin, margin_rel * z)) continue;  // hidden behind a nearer return
     (*out)[i].rgb = sample_rgb(img, px[i]);
     (*out)[i].from_camera = true;
   }

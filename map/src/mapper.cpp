@@ -6,10 +6,31 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
+#include <time.h>
 
 #include "viso/map/mesher.h"
 
 namespace viso::map {
+namespace {
+
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+// mean, p99, max of a sample (sorted in place).
+void summarise(std::vector<double> s, double* mean, double* p99, double* max) {
+  if (s.empty()) return;
+  std::sort(s.begin(), s.end());
+  double sum = 0;
+  for (double x : s) sum += x;
+  *mean = sum / s.size();
+  *p99 = s[std::min(s.size() - 1, static_cast<size_t>(std::ceil(0.99 * s.size())) - 1)];
+  *max = s.back();
+}
+
+}  // namespace
 
 Mapper::Mapper(const MapParams& params, std::optional<CameraIntrinsics> cam0)
     : params_(params), cam0_(std::move(cam0)), octree_(params.octree) {}
@@ -42,9 +63,11 @@ InsertStats Mapper::add_scan(const SonarScan& scan, const Pose& T_WSo, const cv:
 
 InsertStats Mapper::insert(const SonarScan& scan, const Pose& T_WSo, const CameraView* view) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_ms();
   colourise_scan(scan, T_WSo, view, params_.colour, params_.octree.min_range_m, params_.octree.max_range_m, &points_);
   const InsertStats st = octree_.insert(points_, T_WSo.p);
   scan_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  scan_cpu_ms_.push_back(thread_cpu_ms() - cpu0);
   final_mesh_.reset();
   return st;
 }
@@ -68,7 +91,7 @@ void Mapper::export_all(const std::string& dir) {
   pts.reserve(vox.size());
   cols.reserve(vox.size());
   for (const auto& v : vox) {
-    pts.push_back(v.centre_W);
+    pts.push_back(v.point_W);
     cols.push_back(v.rgb);
   }
   write_ply_points(dir + "/map_cloud.ply", pts, cols);
@@ -92,14 +115,8 @@ MapMetrics Mapper::metrics(const TriangleMesh& gt, const MetricsParams& mp) cons
 MappingTiming Mapper::timing() const {
   MappingTiming t;
   t.scans = static_cast<int>(scan_ms_.size());
-  if (scan_ms_.empty()) return t;
-  std::vector<double> s = scan_ms_;
-  std::sort(s.begin(), s.end());
-  double sum = 0;
-  for (double x : s) sum += x;
-  t.mean_ms = sum / s.size();
-  t.p99_ms = s[std::min(s.size() - 1, static_cast<size_t>(std::ceil(0.99 * s.size())) - 1)];
-  t.max_ms = s.back();
+  summarise(scan_ms_, &t.mean_ms, &t.p99_ms, &t.max_ms);
+  summarise(scan_cpu_ms_, &t.cpu_mean_ms, &t.cpu_p99_ms, &t.cpu_max_ms);
   return t;
 }
 

@@ -13,7 +13,7 @@ namespace {
 struct VoxelCloud {
   const std::vector<MapVoxel>* v;
   size_t kdtree_get_point_count() const { return v->size(); }
-  float kdtree_get_pt(size_t i, size_t d) const { return (*v)[i].centre_W[static_cast<int>(d)]; }
+  float kdtree_get_pt(size_t i, size_t d) const { return (*v)[i].point_W[static_cast<int>(d)]; }
   template <class B>
   bool kdtree_get_bbox(B&) const { return false; }
 };
@@ -65,7 +65,7 @@ MapMetrics compute_metrics(const std::vector<MapVoxel>& voxels, const TriangleMe
   dist.reserve(voxels.size());
   double colour_sum = 0;
   for (const MapVoxel& v : voxels) {
-    const SurfaceHit hit = grid.nearest(v.centre_W.cast<double>());
+    const SurfaceHit hit = grid.nearest(v.point_W.cast<double>());
     if (hit.face < 0) continue;
     dist.push_back(hit.distance_m);
     if (v.from_camera && gt.colours.size() == gt.vertices.size()) {

@@ -19,7 +19,8 @@ namespace viso::map {
 // One occupied leaf of the finest resolution.
 struct MapVoxel {
   octomap::OcTreeKey key;
-  Eigen::Vector3f centre_W = Eigen::Vector3f::Zero();
+  Eigen::Vector3f centre_W = Eigen::Vector3f::Zero();  // voxel centre
+  Eigen::Vector3f point_W = Eigen::Vector3f::Zero();   // mean of the returns in it (sub-voxel)
   Rgb rgb = {0, 0, 0};
   float occupancy = 0.0f;    // probability
   bool from_camera = false;  // colour from at least one camera observation
@@ -53,19 +54,23 @@ class ColourOctree {
   size_t scans() const { return scans_; }
 
  private:
-  struct ColourSum {
+  // Per hit voxel: sums of camera colours, intensity greys and return positions (relative to the
+  // voxel centre, so float keeps sub-millimetre precision anywhere in the map).
+  struct VoxelStats {
     float cam[3] = {0, 0, 0};
     float grey = 0;
+    float dp[3] = {0, 0, 0};
     std::uint32_t n_cam = 0, n_grey = 0;
   };
-  Rgb mean_colour(const octomap::OcTreeKey& k, bool* from_camera) const;
+  Rgb mean_colour(const octomap::OcTreeKey& k, bool* from_camera, Eigen::Vector3f* mean_offset = nullptr) const;
 
   OctreeParams params_;
   std::unique_ptr<octomap::ColorOcTree> tree_;
-  std::unordered_map<octomap::OcTreeKey, ColourSum, octomap::OcTreeKey::KeyHash> colours_;
+  std::unordered_map<octomap::OcTreeKey, VoxelStats, octomap::OcTreeKey::KeyHash> stats_;
   // Scratch reused across scans (no per-scan allocation once warm).
-  octomap::KeySet hit_keys_, free_keys_;
+  octomap::KeySet hit_keys_;
   std::vector<octomap::OcTreeKey> hit_list_;
+  std::vector<std::uint64_t> free_morton_;  // traversed voxels as Morton codes (sort + unique)
   std::vector<Eigen::Vector3f> hit_points_;
   octomap::KeyRay ray_;
   size_t scans_ = 0;

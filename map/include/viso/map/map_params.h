@@ -6,8 +6,9 @@ namespace viso::map {
 // Colourisation of sonar points from the left camera image.
 struct ColouriseParams {
   double max_image_dt_s = 0.1;     // an image further than this in time from the scan is not used
-  int zbuffer_cell_px = 8;         // occlusion z-buffer cell size, pixels
-  double zbuffer_margin_m = 0.15;  // a point this much deeper than its cell's nearest is occluded
+  int zbuffer_cell_px = 4;         // occlusion z-buffer cell size, pixels
+  double zbuffer_margin_m = 0.15;  // a point deeper than its cell's nearest by more than
+  double zbuffer_margin_rel = 0.1; //   max(margin_m, margin_rel * nearest depth) is occluded
   double image_border_px = 1.0;    // pixels closer than this to the edge are not sampled
   double min_depth_m = 0.05;       // points closer to the camera than this are not coloured
 
@@ -16,6 +17,7 @@ struct ColouriseParams {
     v("max_image_dt_s", max_image_dt_s, "max |t_scan - t_image| for colouring, s");
     v("zbuffer_cell_px", zbuffer_cell_px, "occlusion z-buffer cell, px");
     v("zbuffer_margin_m", zbuffer_margin_m, "depth margin before a point counts as occluded, m");
+    v("zbuffer_margin_rel", zbuffer_margin_rel, "depth margin relative to the nearest depth in the cell");
     v("image_border_px", image_border_px, "border of the image not sampled, px");
     v("min_depth_m", min_depth_m, "minimum depth in the camera to colour a point, m");
   }
@@ -31,7 +33,7 @@ struct OctreeParams {
   double clamp_min = 0.12;
   double clamp_max = 0.97;
   bool carve_free_space = true;   // integrate free space along the beams
-  int max_carve_rays = 3000;      // per scan: rays (unique end voxels) carved; more are subsampled
+  int max_carve_rays = 2000;      // per scan: rays (unique end voxels) carved; more are subsampled
   double max_carve_range_m = 15.0;  // rays are carved over at most this length (ending at the hit)
   int prune_every_scans = 25;     // inner occupancy update + prune period (memory bound)
 

@@ -21,10 +21,12 @@
 
 namespace viso::map {
 
-// Wall-clock cost of add_scan (colourisation + insertion), per scan.
+// Cost of add_scan (colourisation + insertion), per scan: wall clock, and CPU time of the calling
+// thread (what one core spends, unaffected by other processes sharing the machine).
 struct MappingTiming {
   int scans = 0;
-  double mean_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
+  double mean_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;            // wall
+  double cpu_mean_ms = 0.0, cpu_p99_ms = 0.0, cpu_max_ms = 0.0;  // thread CPU
 };
 
 class Mapper {
@@ -48,7 +50,8 @@ class Mapper {
   std::vector<MapVoxel> voxels() const { return octree_.occupied_voxels(); }
   cv::Mat render(View view) const;
 
-  // Writes map.ot, map_cloud.ply, map_mesh.ply, map_top.png, map_side.png into `dir` (exists).
+  // Writes map.ot, map_cloud.ply (one point per occupied voxel: the mean of its returns, with its
+  // colour), map_mesh.ply, map_top.png, map_side.png into `dir` (which must exist).
   void export_all(const std::string& dir);
   // Accuracy, completeness, colour error against a ground-truth PLY mesh (world frame).
   MapMetrics metrics(const std::string& gt_mesh_path, const MetricsParams& mp = {}) const;
@@ -72,7 +75,7 @@ class Mapper {
   ColourOctree octree_;
   std::deque<BufferedImage> images_;
   std::vector<ColouredPoint> points_;  // last scan, reused
-  std::vector<double> scan_ms_;
+  std::vector<double> scan_ms_, scan_cpu_ms_;
   std::optional<TriangleMesh> final_mesh_;
 };
 

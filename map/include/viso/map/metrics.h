@@ -1,10 +1,12 @@
 #pragma once
 // Map quality against a ground-truth surface mesh (world/mesh.ply of simulated sequences).
 //
-// accuracy:     distance of every occupied voxel centre to the true surface (exact
-//               point-to-triangle distance), mean and median.
+// Map points: one per occupied voxel, the mean of the sonar returns that fell into it
+// (MapVoxel::point_W; the voxel centre when it has none, e.g. read back from a file).
+// accuracy:     distance of every map point to the true surface (exact point-to-triangle
+//               distance), mean and median.
 // completeness: true-surface samples (uniform by area, `sample_spacing_m` apart on average) that
-//               lie inside the observed region, counted when an occupied voxel centre is within
+//               lie inside the observed region, counted when a map point is within
 //               `completeness_radius_m` (10 cm). Observed region: samples whose voxel or one of
 //               its 26 neighbours is known in the octree (observed free or occupied), i.e. surface
 //               the sonar's beams reached or passed next to. Surfaces never in the field of view

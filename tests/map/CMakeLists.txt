@@ -1,0 +1,2 @@
+file(GLOB VISO_TEST_MAP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+viso_add_test(test_map SOURCES ${VISO_TEST_MAP_SOURCES} LIBS viso_map opencv_imgproc)
