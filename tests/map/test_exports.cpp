@@ -87,6 +87,18 @@ TEST_CASE("exports: map.ot opens in octomap-tools, PLYs in pcl-tools; renders lo
   } else {
     WARN("pcl_ply2pcd not in PATH: pcl-tools check skipped");
   }
+  if (have_tool("pcl_ply2obj")) {  // PCL's polygon-mesh reader: faces must come through too
+    const std::string obj = (dir / "map_mesh.obj").string();
+    // (pcl_ply2obj 1.13 exits 1 even after a complete conversion, so its output is what counts)
+    run("pcl_ply2obj " + (dir / "map_mesh.ply").string() + " " + obj, (dir / "ply2obj.log").string());
+    std::ifstream in(obj);
+    std::string line;
+    size_t faces = 0;
+    while (std::getline(in, line)) faces += line.rfind("f ", 0) == 0;
+    CHECK(faces == read_ply_mesh((dir / "map_mesh.ply").string()).faces.size());
+  } else {
+    WARN("pcl_ply2obj not in PATH: pcl-tools mesh check skipped");
+  }
 
   // Renders: from above, the floor is red, the box top green, the wall (seen edge-on) blue at the
   // far x end; from the side the wall is a blue column at the right.

@@ -1,0 +1,76 @@
+// Mapper plumbing: nearest image in time, parameters from YAML.
+#include <catch2/catch.hpp>
+#include <fstream>
+
+#include "synthetic_scene.h"
+#include "viso/core/config.h"
+#include "viso/map/mapper.h"
+
+using namespace viso;
+using namespace viso::map;
+
+TEST_CASE("mapper: the image nearest in time colours a scan, a stale one does not", "[map][mapper]") {
+  const CameraIntrinsics K = test::test_camera();
+  const TriangleMesh scene = test::two_planes_and_box();
+  const Pose T_WSo = test::sonar_pose({0, 0, 1.5}, 0.35);
+  const Pose T_WC = test::camera_pose_from_sonar(T_WSo, {0, 0.1, 0});
+  const cv::Mat img = test::render_image(scene, T_WC, K);
+  const cv::Mat white(K.height, K.width, CV_8UC3, cv::Scalar(255, 255, 255));
+  std::mt19937 rng(1);
+  SonarGeometry geo;
+  geo.width = 64;
+  geo.height = 16;
+  SonarScan scan = test::simulate_scan(scene, T_WSo, geo, 0.0, &rng);
+  scan.t_ns = 10 * kNsPerSec;
+
+  Mapper m(MapParams{}, K);
+  m.add_image(scan.t_ns - 300'000'000, white, T_WC);  // 0.3 s before: too old
+  m.add_scan(scan, T_WSo);
+  for (const auto& p : m.last_points()) CHECK_FALSE(p.from_camera);
+
+  m.add_image(scan.t_ns - 60'000'000, white, T_WC);  // 60 ms before
+  m.add_image(scan.t_ns + 20'000'000, img, T_WC);    // 20 ms after: nearest
+  m.add_scan(scan, T_WSo);
+  int cam = 0, white_px = 0;
+  for (const auto& p : m.last_points()) {
+    cam += p.from_camera;
+    white_px += p.rgb == Rgb{255, 255, 255};
+  }
+  CHECK(cam > 0.8 * m.last_points().size());
+  CHECK(white_px == 0);
+
+  Mapper no_camera;  // no intrinsics: intensity colours only
+  no_camera.add_image(scan.t_ns, img, T_WC);
+  no_camera.add_scan(scan, T_WSo);
+  for (const auto& p : no_camera.last_points()) CHECK_FALSE(p.from_camera);
+}
+
+TEST_CASE("map params load from YAML and reject unknown keys", "[map][config]") {
+  const std::string path = std::string(VISO_BINARY_DIR) + "/test_map_params.yaml";
+  {
+    std::ofstream o(path);
+    o << "octree:\n  resolution_m: 0.1\n  max_carve_rays: 500\ncolour:\n  zbuffer_cell_px: 6\n";
+  }
+  MapParams p;
+  config::load_yaml_file(path, p);
+  CHECK(p.octree.resolution_m == 0.1);
+  CHECK(p.octree.max_carve_rays == 500);
+  CHECK(p.colour.zbuffer_cell_px == 6);
+  CHECK(p.octree.prob_hit == MapParams{}.octree.prob_hit);
+  {
+    std::ofstream o(path);
+    o << "octree:\n  resolutoin_m: 0.1\n";
+  }
+  MapParams q;
+  CHECK_THROWS_AS(config::load_yaml_file(path, q), InputError);
+  // The documented defaults dump and load back unchanged.
+  {
+    std::ofstream o(path);
+    o << config::dump_yaml(MapParams{});
+  }
+  MapParams r;
+  r.octree.resolution_m = 3.0;
+  config::load_yaml_file(path, r);
+  CHECK(r.octree.resolution_m == MapParams{}.octree.resolution_m);
+  CHECK_THROWS_AS(ColourOctree(OctreeParams{0.0}), std::invalid_argument);
+}
