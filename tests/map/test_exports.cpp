@@ -173,9 +173,10 @@ TEST_CASE("benchmark: mapping time per 10,000-point scan keeps 2x real time at 5
   for (const auto& s : scans) points += s.points_So_m.size();
   CHECK(points / n > 9000);
   MappingTiming t;
-  for (double band : {-1.0, 1.0, 15.0})
-  for (int rays : {1000, 2000, 100000}) {
-    if (band < 0 && rays != 1000) continue;
+  // No carving, the defaults, and every hit voxel carved over the full range.
+  const OctreeParams d;
+  const std::pair<double, int> settings[] = {{-1.0, 0}, {d.max_carve_range_m, d.max_carve_rays}, {15.0, 1000000}};
+  for (const auto& [band, rays] : settings) {
     MapParams params;
     params.octree.max_carve_rays = rays;
     params.octree.carve_free_space = band > 0;
