@@ -62,6 +62,8 @@ InsertStats Mapper::add_scan(const SonarScan& scan, const Pose& T_WSo, const cv:
 }
 
 InsertStats Mapper::insert(const SonarScan& scan, const Pose& T_WSo, const CameraView* view) {
+  if (!T_WSo.R.allFinite() || !T_WSo.p.allFinite() || (view && (!view->T_WC.R.allFinite() || !view->T_WC.p.allFinite())))
+    throw std::invalid_argument("Mapper::add_scan: non-finite pose for scan " + scan.source + " at t_ns " + std::to_string(scan.t_ns));
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = thread_cpu_ms();
   colourise_scan(scan, T_WSo, view, params_.colour, params_.octree.min_range_m, params_.octree.max_range_m, &points_);

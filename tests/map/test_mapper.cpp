@@ -1,5 +1,6 @@
 // Mapper plumbing: nearest image in time, parameters from YAML.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <fstream>
 
 #include "synthetic_scene.h"
@@ -38,6 +39,10 @@ TEST_CASE("mapper: the image nearest in time colours a scan, a stale one does no
   }
   CHECK(cam > 0.8 * m.last_points().size());
   CHECK(white_px == 0);
+
+  Pose bad = T_WSo;
+  bad.p.x() = std::nan("");
+  CHECK_THROWS_AS(m.add_scan(scan, bad), std::invalid_argument);
 
   Mapper no_camera;  // no intrinsics: intensity colours only
   no_camera.add_image(scan.t_ns, img, T_WC);

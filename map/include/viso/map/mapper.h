@@ -38,7 +38,8 @@ class Mapper {
   // at t_ns. Images older than the newest by more than 2 * max_image_dt_s are dropped.
   void add_image(TimeNs t_ns, const cv::Mat& image, const Pose& T_WC);
   // Colourises `scan` with the buffered image nearest in time (within max_image_dt_s) and
-  // inserts it; T_WSo is world <- sonar at the ping time.
+  // inserts it; T_WSo is world <- sonar at the ping time. Throws std::invalid_argument for a
+  // non-finite pose (the map is left unchanged).
   InsertStats add_scan(const SonarScan& scan, const Pose& T_WSo);
   // The same with an explicit image (may be empty) and its pose.
   InsertStats add_scan(const SonarScan& scan, const Pose& T_WSo, const cv::Mat& image, const Pose& T_WC);
