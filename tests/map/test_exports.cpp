@@ -191,4 +191,5 @@ TEST_CASE("benchmark: mapping time per 10,000-point scan keeps 2x real time at 5
   }
   CHECK(t.scans == n);
   CHECK(t.cpu_mean_ms < 100.0);  // defaults: 5 Hz scans at 2x real time on one core
+  CHECK(t.cpu_p99_ms < 200.0);   // and no scan longer than one scan period
 }
