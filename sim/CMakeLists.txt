@@ -1,11 +1,6 @@
-# viso_sim: see DESIGN.md. Sources are listed explicitly by the module's owner.
+# viso_sim: synthetic underwater worlds and sensor simulators with ground truth (DESIGN.md).
 file(GLOB VISO_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-if(VISO_SIM_SOURCES)
-  add_library(viso_sim STATIC ${VISO_SIM_SOURCES})
-  target_include_directories(viso_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(viso_sim PUBLIC viso_core opencv_imgproc)
-else()
-  add_library(viso_sim INTERFACE)
-  target_include_directories(viso_sim INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(viso_sim INTERFACE viso_core opencv_imgproc)
-endif()
+add_library(viso_sim STATIC ${VISO_SIM_SOURCES})
+target_include_directories(viso_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+find_package(Threads REQUIRED)
+target_link_libraries(viso_sim PUBLIC viso_core opencv_imgproc opencv_imgcodecs Threads::Threads)
