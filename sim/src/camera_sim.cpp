@@ -38,14 +38,16 @@ CameraRenderer::CameraRenderer(const World& world, const CameraIntrinsics& K, co
   }
   // Beyond this distance less than 1/500 of a surface's light arrives.
   t_max_m_ = std::min(40.0, std::log(500.0) / std::max(beta_min, 1e-3));
-  // Lamp backscatter S(t) = int_0^t beta exp(-2 beta s) / (s + 0.3)^2 ds (light out and back).
+  // Lamp backscatter S_c(t) = B_c int_0^t exp(-2 beta_c s) / (s + 0.3)^2 ds: lamp light scattered
+  // back from the water between the camera and the surface (out and back), in the water's
+  // veiling colour B_c (scattering, unlike absorption, does not redden it).
   const int n = static_cast<int>(t_max_m_ / kLampStep) + 2;
   for (int c = 0; c < 3; ++c) {
     lamp_bs_[c].assign(n, 0.f);
     double acc = 0.0;
     for (int i = 1; i < n; ++i) {
       const double s = (i - 0.5) * kLampStep;
-      acc += beta_[c] * std::exp(-2.0 * beta_[c] * s) / ((s + 0.3) * (s + 0.3)) * kLampStep;
+      acc += backscatter_[c] * std::exp(-2.0 * beta_[c] * s) / ((s + 0.3) * (s + 0.3)) * kLampStep;
       lamp_bs_[c][i] = static_cast<float>(acc);
     }
   }

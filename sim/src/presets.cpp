@@ -14,9 +14,9 @@ SimConfig make_preset(const std::string& name) {
   if (name == "tank_dark") {
     // No daylight: only the vehicle's lamps light the scene (and the water near the camera).
     c.water.ambient_level = 0.0;
-    c.water.lamp_power = 2.2;
-    c.water.lamp_backscatter = 0.09;
-    c.water.exposure = 2.0;
+    c.water.lamp_power = 1.2;
+    c.water.lamp_backscatter = 0.025;
+    c.water.exposure = 1.6;
     return c;
   }
   if (name == "tank_turbid") {
@@ -41,10 +41,10 @@ SimConfig make_preset(const std::string& name) {
     c.trajectory.depth_amp_m = 0.3;
     c.camera.tilt_down_deg = 35.0;
     c.sonar.tilt_down_deg = 25.0;
-    c.water.attenuation_per_m = {0.45, 0.16, 0.2};
-    c.water.backscatter = {0.05, 0.26, 0.2};
+    c.water.attenuation_per_m = {0.40, 0.12, 0.16};
+    c.water.backscatter = {0.03, 0.14, 0.12};
     c.water.ambient = {1.0, 0.95, 0.85};
-    c.water.exposure = 2.2;
+    c.water.exposure = 2.0;
     return c;
   }
   std::string known;

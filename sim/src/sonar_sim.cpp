@@ -55,7 +55,7 @@ SonarScan SonarSimulator::scan(const Pose& T_WSo, TimeNs t_ns, std::uint64_t see
       if (u_graze < keep && u_drop >= p_.dropout) {
         const double sigma = p_.range_noise_m + p_.range_noise_per_m * hit.t;
         const double r = std::clamp(hit.t + sigma * n_r, p_.range_min_m, p_.range_max_m);
-        const double inten = 255.0 * std::pow(cos_inc, 1.5) * std::exp(-0.08 * hit.t) * (2.0 / (2.0 + hit.t)) *
+        const double inten = 700.0 * std::pow(cos_inc, 1.5) * std::exp(-0.08 * hit.t) * (2.0 / (2.0 + hit.t)) *
                              std::max(0.0, 1.0 + p_.intensity_noise * n_i);
         s.points_So_m.push_back((r * b).cast<float>());
         s.intensity.push_back(static_cast<float>(std::clamp(inten, 1.0, 255.0)));

@@ -25,7 +25,7 @@ void build_tank(const WorldParams& p, World* w) {
   const std::uint32_t s = static_cast<std::uint32_t>(p.world_seed) * 1000u;
   const double tx = p.texel_m;
   // Each surface its own colours, so that the coloured map shows them apart.
-  const int floor = w->add_material("floor", mat({0.42f, 0.40f, 0.36f}, {0.70f, 0.66f, 0.58f}, {0.15f, 0.14f, 0.12f}, 6, 2500, 6, s + 1), tx);
+  const int floor = w->add_material("floor", mat({0.42f, 0.40f, 0.36f}, {0.70f, 0.66f, 0.58f}, {0.15f, 0.14f, 0.12f}, 6, 1100, 6, s + 1), tx);
   const int wall_n = w->add_material("wall_north", mat({0.20f, 0.36f, 0.62f}, {0.55f, 0.70f, 0.85f}, {0.9f, 0.9f, 0.85f}, 5, 900, 7, s + 2, 0.5f), tx);
   const int wall_s = w->add_material("wall_south", mat({0.30f, 0.55f, 0.32f}, {0.70f, 0.82f, 0.55f}, {0.1f, 0.2f, 0.1f}, 5, 900, 7, s + 3, 0.5f), tx);
   const int wall_e = w->add_material("wall_east", mat({0.62f, 0.58f, 0.30f}, {0.85f, 0.80f, 0.60f}, {0.35f, 0.2f, 0.1f}, 7, 1100, 6, s + 4, 0.6f), tx);
@@ -58,9 +58,9 @@ void build_tank(const WorldParams& p, World* w) {
 void build_lake(const WorldParams& p, World* w) {
   const std::uint32_t s = static_cast<std::uint32_t>(p.world_seed) * 1000u + 500u;
   const double tx = p.texel_m;
-  const int sand = w->add_material("lake_bottom", mat({0.40f, 0.36f, 0.24f}, {0.62f, 0.58f, 0.42f}, {0.22f, 0.24f, 0.14f}, 6, 3000, 5, s + 1), tx);
-  const int rock_a = w->add_material("rock_grey", mat({0.30f, 0.30f, 0.30f}, {0.58f, 0.56f, 0.52f}, {0.18f, 0.28f, 0.12f}, 8, 1500, 6, s + 2), tx);
-  const int rock_b = w->add_material("rock_brown", mat({0.35f, 0.24f, 0.16f}, {0.60f, 0.46f, 0.32f}, {0.15f, 0.3f, 0.15f}, 8, 1500, 6, s + 3), tx);
+  const int sand = w->add_material("lake_bottom", mat({0.30f, 0.27f, 0.17f}, {0.78f, 0.72f, 0.52f}, {0.12f, 0.16f, 0.08f}, 6, 1500, 6, s + 1), tx);
+  const int rock_a = w->add_material("rock_grey", mat({0.22f, 0.22f, 0.24f}, {0.70f, 0.68f, 0.64f}, {0.10f, 0.30f, 0.08f}, 8, 1200, 6, s + 2), tx);
+  const int rock_b = w->add_material("rock_brown", mat({0.40f, 0.22f, 0.12f}, {0.75f, 0.52f, 0.34f}, {0.15f, 0.3f, 0.15f}, 8, 1200, 6, s + 3), tx);
   w->set_water_surface_z(p.lake_depth_m);
   const double cell = 0.25;
   const int n = static_cast<int>(std::ceil(p.lake_extent_m / cell)) + 1;

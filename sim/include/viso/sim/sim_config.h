@@ -120,7 +120,7 @@ struct CameraParams {
 // light from the surface, the vehicle's lamps, turbidity blur, pixel noise and blackouts.
 struct WaterParams {
   std::vector<double> attenuation_per_m = {0.38, 0.085, 0.07};  // beta_c, 1/m
-  std::vector<double> backscatter = {0.06, 0.32, 0.36};         // B_inf_c at the surface
+  std::vector<double> backscatter = {0.05, 0.24, 0.28};         // B_inf_c at the surface
   std::vector<double> ambient = {1.0, 1.0, 1.0};                // irradiance at the surface
   double ambient_level = 1.0;        // 0: no daylight (dark)
   double lamp_power = 0.0;           // vehicle lamps (irradiance at 1 m on axis)

@@ -40,8 +40,8 @@ class Trajectory {
 
  private:
   struct Curve {
-    Vec3 p, dp, ddp;                  // position and d/ds, d2/ds2
-    Vec3 rpy, drpy;                   // roll pitch yaw offsets and d/ds (added to the heading)
+    Vec3 p = Vec3::Zero(), dp = Vec3::Zero(), ddp = Vec3::Zero();  // position, d/ds, d2/ds2
+    Vec3 rpy = Vec3::Zero(), drpy = Vec3::Zero();  // roll pitch yaw offsets and d/ds (added to heading)
     bool heading_from_tangent = true;
   };
   Curve curve(double s) const;

@@ -1,0 +1,2 @@
+file(GLOB VISO_TEST_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+viso_add_test(test_sim SOURCES ${VISO_TEST_SIM_SOURCES} LIBS viso_sim viso_core)
