@@ -174,10 +174,16 @@ UpdateResult State::update(const LinearSystem& ls, double chi2_limit, bool josep
 }
 
 void State::check(const char* what) const {
-  const bool sym = (P_ - P_.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + P_.cwiseAbs().maxCoeff());
-  Eigen::LLT<Eigen::MatrixXd> llt(P_);
-  if (!sym || llt.info() != Eigen::Success || !P_.allFinite())
-    throw std::runtime_error(std::string(what) + ": covariance not symmetric positive definite");
+  // Clones are exact copies when taken, so P is positive SEMI-definite by construction (as in
+  // every MSCKF); check symmetry, finiteness, positive diagonal and LDLT pivots >= -tol.
+  const double scale = 1.0 + P_.cwiseAbs().maxCoeff();
+  const bool sym = (P_ - P_.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale;
+  bool ok = sym && P_.allFinite() && (P_.diagonal().array() > 0.0).all();
+  if (ok) {
+    Eigen::LDLT<Eigen::MatrixXd> ldlt(P_);
+    ok = ldlt.info() == Eigen::Success && ldlt.vectorD().minCoeff() >= -1e-9 * scale;
+  }
+  if (!ok) throw std::runtime_error(std::string(what) + ": covariance not symmetric positive semi-definite");
 }
 
 }  // namespace viso::filter

@@ -2,8 +2,10 @@
 // The filter state: typed blocks and their joint covariance. State is the ONE owner of every
 // covariance operation (STYLE.md item 2; OpenVINS StateHelper): adding a block, augmenting
 // (cloning), IMU propagation of the covariance, EKF update, marginalisation. Nothing else can
-// write the covariance. After every operation it is symmetrised; check() verifies it is
-// positive definite (Cholesky) and throws std::runtime_error naming the operation otherwise.
+// write the covariance. After every operation it is symmetrised; updates check its diagonal;
+// check() verifies it is symmetric positive semi-definite (clones are exact copies when taken,
+// so P is singular by construction, as in every MSCKF) and throws std::runtime_error naming the
+// operation otherwise.
 #include <Eigen/Core>
 #include <memory>
 #include <string>
@@ -71,7 +73,7 @@ class State {
   // diagonal checked. Every block gets its correction through boxplus.
   UpdateResult update(const LinearSystem& ls, double chi2_limit = 0.0, bool joseph = false);
 
-  // Throws std::runtime_error("<what>: covariance not symmetric positive definite") if not SPD.
+  // Throws std::runtime_error("<what>: covariance not symmetric positive semi-definite").
   void check(const char* what) const;
 
  private:

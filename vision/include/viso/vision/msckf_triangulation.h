@@ -14,7 +14,7 @@ struct TriangulationParams {
   int max_iterations = 10;
   double min_depth_m = 0.1;
   double max_depth_m = 60.0;
-  double max_condition = 1e4;        // of the linear system (parallax check)
+  double max_condition = 1e6;        // of the linear system (parallax check)
   double max_reproj_error = 0.01;    // rms, normalised coordinates (~5 px at f=460)
 
   template <class V>

@@ -1,0 +1,60 @@
+// Monte-Carlo NEES and timing benchmark of the VIO filter on the feature-level synthetic world:
+//   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30]
+// Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
+// the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <numeric>
+
+#include "sim_vio_run.h"
+#include "viso/filter/chi2.h"
+
+using namespace viso;
+
+int main(int argc, char** argv) {
+  const int runs = argc > 1 ? std::atoi(argv[1]) : 10;
+  const double duration = argc > 2 ? std::atof(argv[2]) : 30.0;
+  filter::FilterParams fp;
+  if (argc > 3) fp.use_fej = std::atoi(argv[3]) != 0;
+  vision::MsckfParams mp;
+  std::vector<test::VioRunResult> res;
+  std::vector<double> times;
+  for (int s = 0; s < runs; ++s) {
+    test::SimConfig cfg;
+    cfg.duration_s = duration;
+    cfg.seed = 100 + s;
+    const test::SimFeatureWorld world(cfg);
+    res.push_back(test::run_vio(world, fp, mp, 100 + s));
+    times.insert(times.end(), res.back().update_ms.begin(), res.back().update_ms.end());
+    std::printf("run %2d: final err p %.3f m theta %.3f deg, mean NEES p %.2f theta %.2f, td %.4f s, updates %lld gated %lld failed %lld\n",
+                s, res.back().err_p_m.back(), res.back().err_theta_rad.back() * 180 / M_PI,
+                std::accumulate(res.back().nees_p.begin(), res.back().nees_p.end(), 0.0) / res.back().nees_p.size(),
+                std::accumulate(res.back().nees_theta.begin(), res.back().nees_theta.end(), 0.0) / res.back().nees_theta.size(),
+                res.back().td_est_s, res.back().stats.updates, res.back().stats.gated_out, res.back().stats.failed);
+  }
+  std::size_t T = res[0].t_s.size();
+  for (const auto& r : res) T = std::min(T, r.t_s.size());
+  const double lo = filter::chi2_quantile(0.025, 3 * runs) / runs, hi = filter::chi2_quantile(0.975, 3 * runs) / runs;
+  int in_p = 0, in_th = 0;
+  double avg_p = 0, avg_th = 0;
+  for (std::size_t k = 0; k < T; ++k) {
+    double np = 0, nt = 0;
+    for (const auto& r : res) {
+      np += r.nees_p[k] / runs;
+      nt += r.nees_theta[k] / runs;
+    }
+    in_p += (np >= lo && np <= hi);
+    in_th += (nt >= lo && nt <= hi);
+    avg_p += np / T;
+    avg_th += nt / T;
+  }
+  std::sort(times.begin(), times.end());
+  const double mean_ms = std::accumulate(times.begin(), times.end(), 0.0) / times.size();
+  const double p99_ms = times[std::min(times.size() - 1, static_cast<std::size_t>(0.99 * times.size()))];
+  std::printf("NEES band [%.3f, %.3f] (%d runs, %zu timesteps, fej=%d)\n", lo, hi, runs, T, fp.use_fej ? 1 : 0);
+  std::printf("position:    %.1f%% of timesteps inside, time-average NEES %.2f (ideal 3)\n", 100.0 * in_p / T, avg_p);
+  std::printf("orientation: %.1f%% of timesteps inside, time-average NEES %.2f (ideal 3)\n", 100.0 * in_th / T, avg_th);
+  std::printf("MSCKF update per frame: mean %.3f ms, p99 %.3f ms (%zu frames)\n", mean_ms, p99_ms, times.size());
+  return 0;
+}

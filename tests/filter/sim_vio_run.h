@@ -1,0 +1,24 @@
+#pragma once
+// Runs Filter + MsckfUpdater over a SimFeatureWorld, as the System would route it, and records
+// per camera frame the errors against truth, their NEES and the update time.
+#include <vector>
+
+#include "sim_feature_world.h"
+#include "viso/filter/filter.h"
+#include "viso/vision/msckf_updater.h"
+
+namespace viso::test {
+
+struct VioRunResult {
+  std::vector<double> t_s, nees_p, nees_theta, err_p_m, err_theta_rad, sigma_p_m, update_ms;
+  double td_est_s = 0.0;
+  long long pose_callbacks = 0;
+  filter::UpdaterStats stats;
+};
+
+// The initial estimate is the truth perturbed by a draw from the prior (so the NEES is
+// meaningful from the first frame); seed controls that draw.
+VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& fp,
+                     const vision::MsckfParams& mp, unsigned seed);
+
+}  // namespace viso::test

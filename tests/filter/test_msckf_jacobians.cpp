@@ -1,0 +1,151 @@
+// MSCKF visual measurement Jacobians against numerical differentiation (clone pose, extrinsics,
+// feature), the time-offset Jacobian of a clone, and stereo multi-view triangulation.
+#include <catch2/catch.hpp>
+#include <random>
+
+#include "sim_feature_world.h"
+#include "viso/filter/error_state.h"
+#include "viso/filter/imu_propagator.h"
+#include "viso/vision/msckf_updater.h"
+
+using namespace viso;
+using namespace viso::filter;
+using namespace viso::vision;
+
+namespace {
+
+struct Fixture {
+  test::SimConfig cfg;
+  std::unique_ptr<test::SimFeatureWorld> world;
+  std::unique_ptr<Filter> f;
+  std::unique_ptr<MsckfUpdater> upd;
+  Fixture() {
+    cfg.duration_s = 2.0;
+    world = std::make_unique<test::SimFeatureWorld>(cfg);
+    FilterParams fp;
+    fp.zupt.enabled = false;
+    f = std::make_unique<Filter>(fp, cfg.noise);
+    f->initialize(0, world->truth_at_imu().front().x, Eigen::Matrix<double, 15, 15>::Identity() * 1e-4);
+    MsckfParams mp;
+    upd = std::make_unique<MsckfUpdater>(mp, world->rig());
+    upd->attach(*f);
+    for (const ImuSample& s : world->imu()) f->feed_imu(s);
+    for (int k = 1; k <= 4; ++k) REQUIRE(f->augment_clone(sec_to_ns(0.1 * k), "cam", upd->time_offset_block()));
+  }
+};
+
+}  // namespace
+
+TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") {
+  Fixture fx;
+  Filter& f = *fx.f;
+  const auto clones = f.clones("cam");
+  const Vec3 p_F = clones[0]->value * Vec3(4.0, 0.5, -0.3);  // in front of the cameras
+  std::vector<MsckfObservation> obs;
+  for (auto* c : clones) {
+    MsckfObservation o;
+    o.t_ns = c->t_sensor_ns;
+    const Vec3 c0 = (c->value * fx.upd->T_IC(0)).inverse() * p_F;
+    const Vec3 c1 = (c->value * fx.upd->T_IC(1)).inverse() * p_F;
+    o.xy_left = c0.head<2>() / c0.z() + Eigen::Vector2d(0.002, -0.001);
+    o.has_right = true;
+    o.xy_right = c1.head<2>() / c1.z();
+    obs.push_back(o);
+  }
+  FeatureLinearization lin;
+  REQUIRE(fx.upd->linearize(f, obs, p_F, false, &lin));
+  REQUIRE(lin.r.size() == 16);
+  REQUIRE(lin.blocks.size() == 6);  // 4 clones + T_IC0 + T_IC1
+  const double eps = 1e-6;
+  // State blocks: perturb by boxplus, h = z - r.
+  int col = 0;
+  for (const StateBlock* cb : lin.blocks) {
+    auto* b = const_cast<StateBlock*>(cb);
+    for (int i = 0; i < b->size(); ++i) {
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(b->size());
+      d(i) = eps;
+      FeatureLinearization lp, lm;
+      b->boxplus(d);
+      REQUIRE(fx.upd->linearize(f, obs, p_F, false, &lp));
+      b->boxplus(-2 * d);
+      REQUIRE(fx.upd->linearize(f, obs, p_F, false, &lm));
+      b->boxplus(d);
+      const Eigen::VectorXd num = -(lp.r - lm.r) / (2 * eps);
+      INFO("block " << b->name() << " index " << i);
+      CHECK((lin.H_x.col(col + i) - num).norm() < 1e-6 * std::max(1.0, num.norm()));
+    }
+    col += b->size();
+  }
+  for (int i = 0; i < 3; ++i) {
+    Vec3 d = Vec3::Zero();
+    d(i) = eps;
+    FeatureLinearization lp, lm;
+    REQUIRE(fx.upd->linearize(f, obs, p_F + d, false, &lp));
+    REQUIRE(fx.upd->linearize(f, obs, p_F - d, false, &lm));
+    const Eigen::VectorXd num = -(lp.r - lm.r) / (2 * eps);
+    CHECK((lin.H_f.col(i) - num).norm() < 1e-6 * std::max(1.0, num.norm()));
+  }
+  // FEJ: with first estimates equal to the values the Jacobians are identical.
+  FeatureLinearization lf;
+  REQUIRE(fx.upd->linearize(f, obs, p_F, true, &lf));
+  CHECK((lf.H_x - lin.H_x).norm() < 1e-12);
+}
+
+TEST_CASE("clone time-offset Jacobian matches the integrated pose", "[vision][msckf]") {
+  Fixture fx;
+  const Filter& f = *fx.f;
+  // d T_WI(t + t_d) / d t_d = [R_WI w_I ; v_W] (Filter::augment_clone); numerically from the
+  // integrator over the buffer.
+  const ImuState x0 = fx.world->truth_at_imu().front().x;
+  const TimeNs t = sec_to_ns(0.8);
+  const double eps = 1e-4;
+  auto pose_at = [&](TimeNs tt) {
+    std::vector<ImuSample> seg;
+    REQUIRE(f.imu_buffer().between(0, tt, &seg));
+    return propagate(x0, x0, seg, f.gravity_W(), f.imu_noise(), false).x;
+  };
+  const ImuState xc = pose_at(t);
+  const ImuState xp = pose_at(t + sec_to_ns(eps)), xm = pose_at(t - sec_to_ns(eps));
+  const Vec3 dth = (rotation_boxminus(xp.R_WI, xc.R_WI) - rotation_boxminus(xm.R_WI, xc.R_WI)) / (2 * eps);
+  const Vec3 dp = (xp.p_IinW - xm.p_IinW) / (2 * eps);
+  ImuSample s;
+  REQUIRE(f.imu_buffer().interpolate(t, &s));
+  const Vec3 w_I = s.gyro_radps - x0.b_g;
+  CHECK((dth - xc.R_WI * w_I).norm() < 1e-4);
+  CHECK((dp - xc.v_IinW).norm() < 1e-5);
+  // The clone's cross-covariance with t_d is J_td * var(t_d) (prior, uncorrelated otherwise).
+  const auto* c = f.clones("cam")[0];
+  const auto* td = fx.upd->time_offset_block();
+  const Eigen::MatrixXd C = f.state().marginal_covariance({c, td});
+  const double var_td = C(6, 6);
+  ImuSample sc;
+  REQUIRE(f.imu_buffer().interpolate(c->t_imu_ns, &sc));
+  const ImuState xcl = pose_at(c->t_imu_ns);
+  Eigen::Matrix<double, 6, 1> J_td;
+  J_td << xcl.R_WI * (sc.gyro_radps - x0.b_g), xcl.v_IinW;
+  const Eigen::Matrix<double, 6, 1> cross = C.block<6, 1>(0, 6);
+  INFO("cross " << cross.transpose() << " expected " << (J_td * var_td).transpose());
+  CHECK((cross - J_td * var_td).norm() < 1e-6 * (J_td * var_td).norm());
+}
+
+TEST_CASE("stereo multi-view triangulation recovers the point", "[vision][msckf]") {
+  std::mt19937 rng(2);
+  std::normal_distribution<double> N(0, 1.0 / 460.0);
+  TriangulationParams tp;
+  const Vec3 p_true(1.0, -0.5, 6.0);
+  std::vector<BearingView> views;
+  for (int k = 0; k < 5; ++k) {
+    for (double base : {0.0, 0.12}) {
+      const Pose T_WC(so3_exp(Vec3(0.01 * k, -0.02 * k, 0.0)), Vec3(0.05 * k + base, 0.01 * k, 0.0));
+      const Vec3 pc = T_WC.inverse() * p_true;
+      views.push_back({T_WC, pc.head<2>() / pc.z() + Eigen::Vector2d(N(rng), N(rng))});
+    }
+  }
+  Vec3 p;
+  REQUIRE(triangulate(views, tp, &p));
+  CHECK((p - p_true).norm() < 0.4);  // depth sigma ~ z^2 sigma_px / (f baseline) ~ 0.2-0.6 m
+  // Behind the cameras: refused.
+  std::vector<BearingView> bad = {views[0], views[1]};
+  bad[1].xy = Eigen::Vector2d(5.0, 0.0);
+  CHECK_FALSE(triangulate(bad, tp, &p));
+}

@@ -1,0 +1,141 @@
+// State covariance operations, chi-square quantiles, QR compression and nullspace projection.
+#include <catch2/catch.hpp>
+#include <random>
+
+#include "viso/filter/chi2.h"
+#include "viso/filter/linear_system.h"
+#include "viso/filter/state.h"
+
+using namespace viso;
+using namespace viso::filter;
+
+namespace {
+Eigen::MatrixXd random_spd(int n, std::mt19937& rng) {
+  std::normal_distribution<double> N(0, 1);
+  Eigen::MatrixXd A(n, n);
+  for (int i = 0; i < n * n; ++i) A.data()[i] = N(rng);
+  return A * A.transpose() / n + Eigen::MatrixXd::Identity(n, n) * 0.1;
+}
+Eigen::MatrixXd randm(int r, int c, std::mt19937& rng) {
+  std::normal_distribution<double> N(0, 1);
+  Eigen::MatrixXd A(r, c);
+  for (int i = 0; i < r * c; ++i) A.data()[i] = N(rng);
+  return A;
+}
+}  // namespace
+
+TEST_CASE("chi2 quantiles match tabulated values", "[filter][chi2]") {
+  CHECK(chi2_quantile(0.95, 1) == Approx(3.841459).epsilon(1e-6));
+  CHECK(chi2_quantile(0.95, 10) == Approx(18.307038).epsilon(1e-6));
+  CHECK(chi2_quantile(0.025, 30) == Approx(16.790772).epsilon(1e-6));
+  CHECK(chi2_quantile(0.975, 30) == Approx(46.979242).epsilon(1e-6));
+  CHECK(chi2_quantile(0.99, 200) == Approx(249.44512).epsilon(1e-6));
+  CHECK(chi2_cdf(chi2_quantile(0.3, 7), 7) == Approx(0.3).epsilon(1e-10));
+  Chi2Table t(0.95, 50);
+  CHECK(t(3) == Approx(7.814728).epsilon(1e-6));
+  CHECK(t(80) == Approx(chi2_quantile(0.95, 80)));
+}
+
+TEST_CASE("augment, marginalise and update keep the joint Gaussian exact", "[filter][state]") {
+  std::mt19937 rng(3);
+  const Eigen::MatrixXd P0 = random_spd(15, rng);
+  State st(ImuState(), P0);
+  auto* v = st.add_block(std::make_unique<VectorBlock>("td", Eigen::VectorXd::Zero(1)), Eigen::MatrixXd::Constant(1, 1, 0.04));
+  const Eigen::MatrixXd J = randm(6, 16, rng);
+  auto* c = st.augment(std::make_unique<PoseBlock>("clone", Pose()), {&st.imu(), v}, J);
+  REQUIRE(st.dim() == 22);
+  st.check("augment");
+  // Augmentation: cov of [x; J x] is [P, P J^T; J P, J P J^T].
+  Eigen::MatrixXd Pold = Eigen::MatrixXd::Zero(16, 16);
+  Pold.topLeftCorner(15, 15) = P0;
+  Pold(15, 15) = 0.04;
+  CHECK((st.covariance().block(16, 0, 6, 16) - J * Pold).norm() < 1e-12);
+  CHECK((st.covariance().block(16, 16, 6, 6) - J * Pold * J.transpose()).norm() < 1e-12);
+
+  // EKF update against the textbook dense formula.
+  LinearSystem ls;
+  ls.blocks = {c, &st.imu()};
+  ls.H = randm(4, 21, rng);
+  ls.r = randm(4, 1, rng);
+  ls.noise_var = 0.5;
+  Eigen::MatrixXd Hfull = Eigen::MatrixXd::Zero(4, 22);
+  Hfull.middleCols(16, 6) = ls.H.leftCols(6);
+  Hfull.leftCols(15) = ls.H.rightCols(15);
+  const Eigen::MatrixXd P = st.covariance();
+  const Eigen::MatrixXd S = Hfull * P * Hfull.transpose() + 0.5 * Eigen::MatrixXd::Identity(4, 4);
+  const Eigen::MatrixXd K = P * Hfull.transpose() * S.inverse();
+  const Eigen::MatrixXd P_exp = P - K * S * K.transpose();
+  const Eigen::VectorXd dx = K * ls.r;
+  const double chi2 = ls.r.dot(S.inverse() * ls.r);
+  CHECK(st.mahalanobis2(ls) == Approx(chi2));
+  const Vec3 p_before = c->value.p;
+  const UpdateResult res = st.update(ls);
+  REQUIRE(res.applied);
+  CHECK(res.chi2 == Approx(chi2));
+  CHECK((st.covariance() - P_exp).norm() < 1e-10);
+  CHECK((c->value.p - p_before - dx.segment<3>(19)).norm() < 1e-12);
+  st.check("update");
+
+  // Joseph form gives the same covariance.
+  State st2(ImuState(), P0);
+  LinearSystem ls2;
+  ls2.blocks = {&st2.imu()};
+  ls2.H = randm(3, 15, rng);
+  ls2.r = randm(3, 1, rng);
+  ls2.noise_var = 0.2;
+  State st3(ImuState(), P0);
+  LinearSystem ls3 = ls2;
+  ls3.blocks = {&st3.imu()};
+  st2.update(ls2, 0.0, false);
+  st3.update(ls3, 0.0, true);
+  CHECK((st2.covariance() - st3.covariance()).norm() < 1e-10);
+
+  // Gating refuses an inconsistent residual and leaves the state untouched.
+  LinearSystem big = ls2;
+  big.blocks = {&st2.imu()};
+  big.r *= 1e4;
+  const Eigen::MatrixXd Pb = st2.covariance();
+  CHECK_FALSE(st2.update(big, chi2_quantile(0.95, 3)).applied);
+  CHECK((st2.covariance() - Pb).norm() == 0.0);
+
+  // Marginalisation removes exactly the block's rows and columns.
+  const Eigen::MatrixXd Pm = st.covariance();
+  st.marginalize(v);
+  REQUIRE(st.dim() == 21);
+  CHECK(c->offset() == 15);
+  CHECK((st.covariance().topLeftCorner(15, 15) - Pm.topLeftCorner(15, 15)).norm() == 0.0);
+  CHECK((st.covariance().block(15, 0, 6, 15) - Pm.block(16, 0, 6, 15)).norm() == 0.0);
+  CHECK_THROWS(st.marginalize(&st.imu()));
+}
+
+TEST_CASE("QR compression and left-nullspace projection preserve the update", "[filter][state]") {
+  std::mt19937 rng(5);
+  const Eigen::MatrixXd P0 = random_spd(15, rng);
+  State a(ImuState(), P0), b(ImuState(), P0);
+  LinearSystem la;
+  la.blocks = {&a.imu()};
+  la.H = randm(40, 15, rng);
+  la.r = randm(40, 1, rng);
+  la.noise_var = 0.3;
+  LinearSystem lb = la;
+  lb.blocks = {&b.imu()};
+  compress(lb);
+  CHECK(lb.rows() == 15);
+  a.update(la);
+  b.update(lb);
+  CHECK((a.covariance() - b.covariance()).norm() < 1e-10);
+  CHECK(rotation_angle_between(a.imu().value.R_WI, b.imu().value.R_WI) < 1e-12);
+
+  Eigen::MatrixXd Hx = randm(12, 15, rng), Hf = randm(12, 3, rng);
+  Eigen::VectorXd r = randm(12, 1, rng);
+  const Eigen::MatrixXd Hf0 = Hf;
+  const Eigen::MatrixXd Hx0 = Hx;
+  REQUIRE(project_left_nullspace(Hx, Hf, r));
+  CHECK(Hx.rows() == 9);
+  // The projected rows N^T satisfy N^T Hf = 0: check via least squares on the original system.
+  // N^T = Hx_proj * pinv(Hx0) restricted; simpler: the residual of any r = Hf0 * y is removed.
+  Eigen::MatrixXd Hx2 = Hx0, Hf2 = Hf0;
+  Eigen::VectorXd r2 = Hf0 * Vec3(1, -2, 3);
+  project_left_nullspace(Hx2, Hf2, r2);
+  CHECK(r2.norm() < 1e-12);
+}

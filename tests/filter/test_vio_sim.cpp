@@ -1,0 +1,46 @@
+// A short simulated VIO run (feature-level synthetic world, stereo at 20 Hz, IMU at 200 Hz):
+// the error stays within bounds derived from the filter's own covariance.
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <numeric>
+
+#include "sim_vio_run.h"
+#include "viso/filter/chi2.h"
+
+using namespace viso;
+
+TEST_CASE("simulated VIO run is consistent with its covariance", "[filter][vio][sim]") {
+  test::SimConfig cfg;
+  cfg.duration_s = 12.0;
+  cfg.seed = 42;
+  const test::SimFeatureWorld world(cfg);
+  filter::FilterParams fp;
+  vision::MsckfParams mp;
+  const test::VioRunResult r = test::run_vio(world, fp, mp, 42);
+  REQUIRE(r.t_s.size() > 200);
+  // NEES of a single run: chi2(3) per timestep; over the run, the fraction of timesteps above the
+  // 99% quantile must stay small and the mean NEES near 3 (bounds loose enough for one seed).
+  const double q99 = filter::chi2_quantile(0.99, 3);
+  auto frac_above = [&](const std::vector<double>& v) {
+    return std::count_if(v.begin(), v.end(), [&](double x) { return x > q99; }) / double(v.size());
+  };
+  auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
+  INFO("mean NEES p " << mean(r.nees_p) << " theta " << mean(r.nees_theta) << ", above q99: "
+                      << frac_above(r.nees_p) << " / " << frac_above(r.nees_theta));
+  CHECK(mean(r.nees_p) < 9.0);
+  CHECK(mean(r.nees_theta) < 9.0);
+  CHECK(frac_above(r.nees_p) < 0.15);
+  CHECK(frac_above(r.nees_theta) < 0.15);
+  // Error vs its 3-sigma at every step, and absolute accuracy.
+  double worst_ratio = 0.0;
+  for (std::size_t k = 0; k < r.t_s.size(); ++k) worst_ratio = std::max(worst_ratio, r.err_p_m[k] / r.sigma_p_m[k]);
+  INFO("final position error " << r.err_p_m.back() << " m, sigma " << r.sigma_p_m.back() << ", worst err/sigma "
+                               << worst_ratio);
+  CHECK(r.err_p_m.back() < 3.0 * r.sigma_p_m.back() + 1e-3);
+  CHECK(*std::max_element(r.err_p_m.begin(), r.err_p_m.end()) < 0.2);
+  // The updater was exercised: updates applied, few gated, time offset estimated.
+  CHECK(r.stats.updates > 200);
+  CHECK(r.stats.gated_out < 0.1 * r.stats.measurements);
+  CHECK(std::abs(r.td_est_s - cfg.time_offset_true_s) < 1e-3);
+  CHECK(r.pose_callbacks > 2000);
+}

@@ -1,0 +1,233 @@
+#include "viso/vision/msckf_updater.h"
+
+#include <algorithm>
+#include <chrono>
+#include <unordered_set>
+
+namespace viso::vision {
+
+using filter::CloneBlock;
+using filter::LinearSystem;
+using filter::StateBlock;
+
+MsckfUpdater::MsckfUpdater(const MsckfParams& params, const StereoRigModel& rig)
+    : params_(params), rig_(rig), chi2_(params.chi2_probability, 300) {}
+
+void MsckfUpdater::attach(filter::Filter& f) {
+  if (params_.calibrate_extrinsics) {
+    Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();
+    C.diagonal() << Vec3::Constant(params_.sigma_extrinsic_rot_rad * params_.sigma_extrinsic_rot_rad),
+        Vec3::Constant(params_.sigma_extrinsic_pos_m * params_.sigma_extrinsic_pos_m);
+    ext_[0] = f.add_block(std::make_unique<filter::PoseBlock>("T_IC0", rig_.T_IC0), C);
+    ext_[1] = f.add_block(std::make_unique<filter::PoseBlock>("T_IC1", rig_.T_IC1), C);
+  }
+  if (params_.calibrate_time_offset) {
+    td_ = f.add_block(std::make_unique<filter::VectorBlock>("t_d_cam", Eigen::VectorXd::Constant(1, rig_.time_offset_s)),
+                      Eigen::MatrixXd::Constant(1, 1, params_.sigma_time_offset_s * params_.sigma_time_offset_s));
+  }
+}
+
+Pose MsckfUpdater::T_IC(int cam) const {
+  if (ext_[cam]) return ext_[cam]->value;
+  return cam == 0 ? rig_.T_IC0 : rig_.T_IC1;
+}
+
+double MsckfUpdater::time_offset_s() const { return td_ ? td_->value(0) : rig_.time_offset_s; }
+
+bool MsckfUpdater::linearize(const filter::Filter& f, const std::vector<MsckfObservation>& obs,
+                             const Vec3& p_FinW, bool use_fej, FeatureLinearization* out) const {
+  out->blocks.clear();
+  int rows = 0;
+  for (const MsckfObservation& o : obs) {
+    const CloneBlock* c = f.clone_at("cam", o.t_ns);
+    if (!c) return false;
+    out->blocks.push_back(c);
+    rows += o.has_right ? 4 : 2;
+  }
+  const int nc = static_cast<int>(out->blocks.size());
+  const int col_ext = 6 * nc;
+  if (ext_[0]) {
+    out->blocks.push_back(ext_[0]);
+    out->blocks.push_back(ext_[1]);
+  }
+  const int cols = col_ext + (ext_[0] ? 12 : 0);
+  out->H_x.setZero(rows, cols);
+  out->H_f.setZero(rows, 3);
+  out->r.setZero(rows);
+  const double scale1 = rig_.fu1 / rig_.fu0;  // whitens cam1 rows to cam0's noise
+  int row = 0;
+  for (int i = 0; i < nc; ++i) {
+    const MsckfObservation& o = obs[i];
+    const CloneBlock* c = static_cast<const CloneBlock*>(out->blocks[i]);
+    const Pose& T_lin = use_fej ? c->fej : c->value;
+    const Vec3 p_I = c->value.R.transpose() * (p_FinW - c->value.p);
+    const Vec3 p_I_lin = T_lin.R.transpose() * (p_FinW - T_lin.p);
+    for (int cam = 0; cam < (o.has_right ? 2 : 1); ++cam) {
+      const Pose T = T_IC(cam);
+      const Vec3 p_C = T.R.transpose() * (p_I - T.p);
+      const Vec3 p_C_lin = T.R.transpose() * (p_I_lin - T.p);
+      if (p_C.z() < 1e-3 || p_C_lin.z() < 1e-3) return false;
+      const double s = cam == 0 ? 1.0 : scale1;
+      const Eigen::Vector2d& z = cam == 0 ? o.xy_left : o.xy_right;
+      out->r.segment<2>(row) = s * (z - p_C.head<2>() / p_C.z());
+      const double iz = 1.0 / p_C_lin.z();
+      Eigen::Matrix<double, 2, 3> d_z_d_pC;
+      d_z_d_pC << iz, 0.0, -p_C_lin.x() * iz * iz, 0.0, iz, -p_C_lin.y() * iz * iz;
+      d_z_d_pC *= s;
+      const Eigen::Matrix<double, 2, 3> d_z_d_pI = d_z_d_pC * T.R.transpose();
+      // p_I = R_WI^T (p_F - p_I): with R_WI = Exp(dtheta) R̂, d p_I / d dtheta = R̂^T [p_F - p_I]x.
+      out->H_x.block<2, 3>(row, 6 * i) = d_z_d_pI * T_lin.R.transpose() * skew(p_FinW - T_lin.p);
+      out->H_x.block<2, 3>(row, 6 * i + 3) = -d_z_d_pI * T_lin.R.transpose();
+      out->H_f.block<2, 3>(row, 0) = d_z_d_pI * T_lin.R.transpose();
+      if (ext_[0]) {
+        // p_C = R_IC^T (p_I - p_CinI), R_IC = Exp(dphi) R̂_IC.
+        const int ce = col_ext + 6 * cam;
+        out->H_x.block<2, 3>(row, ce) = d_z_d_pC * T.R.transpose() * skew(p_I_lin - T.p);
+        out->H_x.block<2, 3>(row, ce + 3) = -d_z_d_pC * T.R.transpose();
+      }
+      row += 2;
+    }
+  }
+  return true;
+}
+
+void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64_t>& ids,
+                                LinearSystem* stacked) {
+  const std::vector<CloneBlock*> clones = f.clones("cam");
+  // Global block list: all camera clones then the extrinsics; column of each block.
+  stacked->blocks.assign(clones.begin(), clones.end());
+  if (ext_[0]) {
+    stacked->blocks.push_back(ext_[0]);
+    stacked->blocks.push_back(ext_[1]);
+  }
+  std::unordered_map<const StateBlock*, int> col;
+  int ncols = 0;
+  for (const StateBlock* b : stacked->blocks) {
+    col[b] = ncols;
+    ncols += b->size();
+  }
+  const double sigma = params_.sigma_px / rig_.fu0;
+  stacked->noise_var = sigma * sigma;
+  std::vector<Eigen::MatrixXd> Hs;
+  std::vector<Eigen::VectorXd> rs;
+  int total_rows = 0;
+  const bool use_fej = f.params().use_fej;
+  for (std::uint64_t id : ids) {
+    auto it = tracks_.find(id);
+    if (it == tracks_.end()) continue;
+    std::vector<MsckfObservation>& obs = it->second;
+    // Keep only observations whose clone is still in the window.
+    obs.erase(std::remove_if(obs.begin(), obs.end(),
+                             [&](const MsckfObservation& o) { return !f.clone_at("cam", o.t_ns); }),
+              obs.end());
+    if (static_cast<int>(obs.size()) < params_.min_track_length) continue;
+    ++stats_.measurements;
+    std::vector<BearingView> views;
+    for (const MsckfObservation& o : obs) {
+      const Pose T_WI = f.clone_at("cam", o.t_ns)->value;
+      views.push_back({T_WI * T_IC(0), o.xy_left});
+      if (o.has_right) views.push_back({T_WI * T_IC(1), o.xy_right});
+    }
+    Vec3 p_FinW;
+    FeatureLinearization lin;
+    if (!triangulate(views, params_.triangulation, &p_FinW) || !linearize(f, obs, p_FinW, use_fej, &lin)) {
+      ++stats_.failed;
+      continue;
+    }
+    if (!filter::project_left_nullspace(lin.H_x, lin.H_f, lin.r)) {
+      ++stats_.failed;
+      continue;
+    }
+    LinearSystem one;
+    one.blocks = lin.blocks;
+    one.H = lin.H_x;
+    one.r = lin.r;
+    one.noise_var = stacked->noise_var;
+    const double m2 = f.state().mahalanobis2(one);
+    if (!(m2 < params_.chi2_multiplier * chi2_(one.rows()))) {
+      ++stats_.gated_out;
+      continue;
+    }
+    // Scatter into the global column layout.
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(one.rows(), ncols);
+    int c = 0;
+    for (const StateBlock* b : lin.blocks) {
+      H.middleCols(col.at(b), b->size()) = one.H.middleCols(c, b->size());
+      c += b->size();
+    }
+    total_rows += one.rows();
+    Hs.push_back(std::move(H));
+    rs.push_back(std::move(one.r));
+  }
+  stacked->H.resize(total_rows, ncols);
+  stacked->r.resize(total_rows);
+  int row = 0;
+  for (std::size_t k = 0; k < Hs.size(); ++k) {
+    stacked->H.middleRows(row, Hs[k].rows()) = Hs[k];
+    stacked->r.segment(row, rs[k].size()) = rs[k];
+    row += static_cast<int>(Hs[k].rows());
+  }
+}
+
+filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks& frame) {
+  const auto t_start = std::chrono::steady_clock::now();
+  filter::UpdateResult result;
+  // Clone key: the camera stamp; when t_d is not estimated, the fixed offset shifts it.
+  const TimeNs key = td_ ? frame.t_ns : frame.t_ns + static_cast<TimeNs>(std::llround(rig_.time_offset_s * 1e9));
+  if (!f.augment_clone(key, "cam", td_)) {
+    ++stats_.failed;
+    return result;
+  }
+  std::unordered_set<std::uint64_t> seen;
+  for (const FeatureObservation& o : frame.observations) {
+    if (!o.xy_left.allFinite() || (o.has_right && !o.xy_right.allFinite())) continue;
+    tracks_[o.id].push_back({key, o.xy_left, o.has_right, o.xy_right});
+    seen.insert(o.id);
+  }
+  // Features to use: those that ended (lost, or silently not seen this frame), and when the
+  // window is full, those observed in the oldest clone (before it is marginalised).
+  std::vector<std::uint64_t> use;
+  for (std::uint64_t id : frame.lost_ids)
+    if (tracks_.count(id) && !seen.count(id)) use.push_back(id);
+  for (const auto& kv : tracks_)
+    if (!seen.count(kv.first) && std::find(use.begin(), use.end(), kv.first) == use.end()) use.push_back(kv.first);
+  const std::vector<CloneBlock*> clones = f.clones("cam");
+  const bool full = static_cast<int>(clones.size()) > params_.max_clones;
+  if (full) {
+    const TimeNs t_old = clones.front()->t_sensor_ns;
+    for (const auto& kv : tracks_)
+      if (!kv.second.empty() && kv.second.front().t_ns == t_old && seen.count(kv.first)) use.push_back(kv.first);
+  }
+  // Longest tracks first, at most max_features_per_update; the rest wait (or are dropped when lost).
+  std::sort(use.begin(), use.end(), [&](std::uint64_t a, std::uint64_t b) {
+    return tracks_[a].size() > tracks_[b].size();
+  });
+  std::vector<std::uint64_t> chosen(use.begin(), use.begin() + std::min<std::size_t>(use.size(), params_.max_features_per_update));
+  LinearSystem ls;
+  use_features(f, chosen, &ls);
+  for (std::uint64_t id : use) {
+    // Used features, and lost ones beyond the budget, end here; a feature still tracked starts
+    // a new track with its next observation (its measurements are never used twice).
+    tracks_.erase(id);
+  }
+  if (ls.rows() > 0) {
+    filter::compress(ls);
+    stats_.rows += ls.rows();
+    result = f.update(ls);
+    if (result.applied) ++stats_.updates;
+  }
+  if (full) {
+    const TimeNs t_old = clones.front()->t_sensor_ns;
+    f.marginalize(clones.front());
+    for (auto it = tracks_.begin(); it != tracks_.end();) {
+      auto& obs = it->second;
+      obs.erase(std::remove_if(obs.begin(), obs.end(), [&](const MsckfObservation& o) { return o.t_ns == t_old; }),
+                obs.end());
+      it = obs.empty() ? tracks_.erase(it) : std::next(it);
+    }
+  }
+  last_update_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+  return result;
+}
+
+}  // namespace viso::vision
