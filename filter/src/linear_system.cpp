@@ -1,5 +1,6 @@
 #include "viso/filter/linear_system.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <stdexcept>
 
@@ -34,6 +35,54 @@ void compress(LinearSystem& ls) {
   ls.r.applyOnTheLeft(qr.householderQ().adjoint());
   ls.H = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
   ls.r.conservativeResize(n);
+}
+
+NormalAccumulator::NormalAccumulator(std::vector<const StateBlock*> blocks, double noise_var)
+    : blocks_(std::move(blocks)), noise_var_(noise_var) {
+  int n = 0;
+  for (const StateBlock* b : blocks_) n += b->size();
+  A_.setZero(n, n);
+  b_.setZero(n);
+}
+
+void NormalAccumulator::add(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& r) {
+  A_.selfadjointView<Eigen::Lower>().rankUpdate(H.transpose());
+  b_.noalias() += H.transpose() * r;
+  rows_ += static_cast<int>(r.size());
+}
+
+LinearSystem NormalAccumulator::compressed(double rel_tol) const {
+  LinearSystem ls;
+  ls.blocks = blocks_;
+  ls.noise_var = noise_var_;
+  const int n = static_cast<int>(A_.rows());
+  if (rows_ == 0) {
+    ls.H.resize(0, n);
+    ls.r.resize(0);
+    return ls;
+  }
+  const Eigen::MatrixXd A = A_.selfadjointView<Eigen::Lower>();
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
+  const Eigen::VectorXd D = ldlt.vectorD();
+  const double dmax = D.cwiseAbs().maxCoeff();
+  // L^T P: apply the permutation to the columns of L^T.
+  Eigen::MatrixXd Pm = Eigen::MatrixXd::Identity(n, n);
+  Pm = ldlt.transpositionsP() * Pm;  // the permutation P as a matrix
+  const Eigen::MatrixXd LtP = Eigen::MatrixXd(ldlt.matrixU()) * Pm;  // L^T P
+  Eigen::VectorXd y = ldlt.transpositionsP() * b_;
+  ldlt.matrixL().solveInPlace(y);
+  int m = 0;
+  for (int i = 0; i < n; ++i) m += D(i) > rel_tol * dmax;
+  ls.H.resize(m, n);
+  ls.r.resize(m);
+  for (int i = 0, k = 0; i < n; ++i) {
+    if (!(D(i) > rel_tol * dmax)) continue;
+    const double sd = std::sqrt(D(i));
+    ls.H.row(k) = sd * LtP.row(i);
+    ls.r(k) = y(i) / sd;
+    ++k;
+  }
+  return ls;
 }
 
 bool project_left_nullspace(Eigen::MatrixXd& H_x, Eigen::MatrixXd& H_f, Eigen::VectorXd& r) {

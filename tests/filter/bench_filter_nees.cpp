@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   if (argc > 3) fp.use_fej = std::atoi(argv[3]) != 0;
   vision::MsckfParams mp;
   std::vector<test::VioRunResult> res;
-  std::vector<double> times;
+  std::vector<double> times, cpu;
   for (int s = 0; s < runs; ++s) {
     test::SimConfig cfg;
     cfg.duration_s = duration;
@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
     const test::SimFeatureWorld world(cfg);
     res.push_back(test::run_vio(world, fp, mp, 100 + s));
     times.insert(times.end(), res.back().update_ms.begin(), res.back().update_ms.end());
+    cpu.insert(cpu.end(), res.back().update_cpu_ms.begin(), res.back().update_cpu_ms.end());
     std::printf("run %2d: final err p %.3f m theta %.3f deg, mean NEES p %.2f theta %.2f, td %.4f s, updates %lld gated %lld failed %lld\n",
                 s, res.back().err_p_m.back(), res.back().err_theta_rad.back() * 180 / M_PI,
                 std::accumulate(res.back().nees_p.begin(), res.back().nees_p.end(), 0.0) / res.back().nees_p.size(),
@@ -49,12 +50,18 @@ int main(int argc, char** argv) {
     avg_p += np / T;
     avg_th += nt / T;
   }
-  std::sort(times.begin(), times.end());
-  const double mean_ms = std::accumulate(times.begin(), times.end(), 0.0) / times.size();
-  const double p99_ms = times[std::min(times.size() - 1, static_cast<std::size_t>(0.99 * times.size()))];
+  auto summary = [](std::vector<double> v, double* mean, double* p99) {
+    std::sort(v.begin(), v.end());
+    *mean = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+    *p99 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.99 * v.size()))];
+  };
+  double mean_ms, p99_ms, mean_cpu, p99_cpu;
+  summary(times, &mean_ms, &p99_ms);
+  summary(cpu, &mean_cpu, &p99_cpu);
   std::printf("NEES band [%.3f, %.3f] (%d runs, %zu timesteps, fej=%d)\n", lo, hi, runs, T, fp.use_fej ? 1 : 0);
   std::printf("position:    %.1f%% of timesteps inside, time-average NEES %.2f (ideal 3)\n", 100.0 * in_p / T, avg_p);
   std::printf("orientation: %.1f%% of timesteps inside, time-average NEES %.2f (ideal 3)\n", 100.0 * in_th / T, avg_th);
-  std::printf("MSCKF update per frame: mean %.3f ms, p99 %.3f ms (%zu frames)\n", mean_ms, p99_ms, times.size());
+  std::printf("MSCKF update per frame (clone + update + marginalise): wall mean %.3f ms, p99 %.3f ms; "
+              "thread CPU mean %.3f ms, p99 %.3f ms (%zu frames)\n", mean_ms, p99_ms, mean_cpu, p99_cpu, times.size());
   return 0;
 }

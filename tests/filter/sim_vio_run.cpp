@@ -49,6 +49,7 @@ VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& f
       const vision::FrameTracks& fr = frames[fi++];
       upd.process(f, fr);
       out.update_ms.push_back(upd.last_update_ms());
+      out.update_cpu_ms.push_back(upd.last_update_cpu_ms());
       // Truth at the state's time (the newest clone, t_cam + t_d estimate).
       const filter::ImuBlock& ib = f.state().imu();
       Mat3 R;

@@ -126,6 +126,26 @@ TEST_CASE("QR compression and left-nullspace projection preserve the update", "[
   CHECK((a.covariance() - b.covariance()).norm() < 1e-10);
   CHECK(rotation_angle_between(a.imu().value.R_WI, b.imu().value.R_WI) < 1e-12);
 
+  // Normal-equation compression (rank-deficient rows: 2 columns unobserved) gives the same update.
+  State c(ImuState(), P0);
+  State d(ImuState(), P0);
+  LinearSystem lc;
+  lc.blocks = {&c.imu()};
+  lc.H = randm(30, 15, rng);
+  lc.H.col(4).setZero();
+  lc.H.col(11).setZero();
+  lc.r = randm(30, 1, rng);
+  lc.noise_var = 0.3;
+  NormalAccumulator acc({&d.imu()}, 0.3);
+  acc.add(lc.H.topRows(17), lc.r.head(17));
+  acc.add(lc.H.bottomRows(13), lc.r.tail(13));
+  const LinearSystem ld = acc.compressed();
+  CHECK(ld.rows() == 13);
+  c.update(lc);
+  d.update(ld);
+  CHECK((c.covariance() - d.covariance()).norm() < 1e-10);
+  CHECK((c.imu().value.p_IinW - d.imu().value.p_IinW).norm() < 1e-12);
+
   Eigen::MatrixXd Hx = randm(12, 15, rng), Hf = randm(12, 3, rng);
   Eigen::VectorXd r = randm(12, 1, rng);
   const Eigen::MatrixXd Hf0 = Hf;

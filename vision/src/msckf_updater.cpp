@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <unordered_set>
 
 namespace viso::vision {
@@ -95,38 +96,38 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
                                 LinearSystem* stacked) {
   const std::vector<CloneBlock*> clones = f.clones("cam");
   // Global block list: all camera clones then the extrinsics; column of each block.
-  stacked->blocks.assign(clones.begin(), clones.end());
+  std::vector<const StateBlock*> blocks(clones.begin(), clones.end());
   if (ext_[0]) {
-    stacked->blocks.push_back(ext_[0]);
-    stacked->blocks.push_back(ext_[1]);
+    blocks.push_back(ext_[0]);
+    blocks.push_back(ext_[1]);
   }
   std::unordered_map<const StateBlock*, int> col;
   int ncols = 0;
-  for (const StateBlock* b : stacked->blocks) {
+  for (const StateBlock* b : blocks) {
     col[b] = ncols;
     ncols += b->size();
   }
   const double sigma = params_.sigma_px / rig_.fu0;
-  stacked->noise_var = sigma * sigma;
-  std::vector<Eigen::MatrixXd> Hs;
-  std::vector<Eigen::VectorXd> rs;
-  int total_rows = 0;
+  filter::NormalAccumulator acc(blocks, sigma * sigma);
   const bool use_fej = f.params().use_fej;
+  Eigen::MatrixXd H;
   for (std::uint64_t id : ids) {
     auto it = tracks_.find(id);
     if (it == tracks_.end()) continue;
     std::vector<MsckfObservation>& obs = it->second;
     // Keep only observations whose clone is still in the window.
     obs.erase(std::remove_if(obs.begin(), obs.end(),
-                             [&](const MsckfObservation& o) { return !f.clone_at("cam", o.t_ns); }),
+                             [&](const MsckfObservation& o) { return !clone_index_.count(o.t_ns); }),
               obs.end());
     if (static_cast<int>(obs.size()) < params_.min_track_length) continue;
     ++stats_.measurements;
     std::vector<BearingView> views;
+    views.reserve(2 * obs.size());
+    const Pose T_IC0 = T_IC(0), T_IC1 = T_IC(1);
     for (const MsckfObservation& o : obs) {
-      const Pose T_WI = f.clone_at("cam", o.t_ns)->value;
-      views.push_back({T_WI * T_IC(0), o.xy_left});
-      if (o.has_right) views.push_back({T_WI * T_IC(1), o.xy_right});
+      const Pose& T_WI = clone_index_.at(o.t_ns)->value;
+      views.push_back({T_WI * T_IC0, o.xy_left});
+      if (o.has_right) views.push_back({T_WI * T_IC1, o.xy_right});
     }
     Vec3 p_FinW;
     FeatureLinearization lin;
@@ -140,37 +141,31 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
     }
     LinearSystem one;
     one.blocks = lin.blocks;
-    one.H = lin.H_x;
-    one.r = lin.r;
-    one.noise_var = stacked->noise_var;
+    one.H = std::move(lin.H_x);
+    one.r = std::move(lin.r);
+    one.noise_var = sigma * sigma;
     const double m2 = f.state().mahalanobis2(one);
     if (!(m2 < params_.chi2_multiplier * chi2_(one.rows()))) {
       ++stats_.gated_out;
       continue;
     }
-    // Scatter into the global column layout.
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(one.rows(), ncols);
+    // Scatter into the global column layout and accumulate the normal equations.
+    H.setZero(one.rows(), ncols);
     int c = 0;
-    for (const StateBlock* b : lin.blocks) {
+    for (const StateBlock* b : one.blocks) {
       H.middleCols(col.at(b), b->size()) = one.H.middleCols(c, b->size());
       c += b->size();
     }
-    total_rows += one.rows();
-    Hs.push_back(std::move(H));
-    rs.push_back(std::move(one.r));
+    acc.add(H, one.r);
   }
-  stacked->H.resize(total_rows, ncols);
-  stacked->r.resize(total_rows);
-  int row = 0;
-  for (std::size_t k = 0; k < Hs.size(); ++k) {
-    stacked->H.middleRows(row, Hs[k].rows()) = Hs[k];
-    stacked->r.segment(row, rs[k].size()) = rs[k];
-    row += static_cast<int>(Hs[k].rows());
-  }
+  stats_.rows += acc.rows_added();
+  *stacked = acc.compressed();
 }
 
 filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks& frame) {
   const auto t_start = std::chrono::steady_clock::now();
+  timespec cpu0{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
   filter::UpdateResult result;
   // Clone key: the camera stamp; when t_d is not estimated, the fixed offset shifts it.
   const TimeNs key = td_ ? frame.t_ns : frame.t_ns + static_cast<TimeNs>(std::llround(rig_.time_offset_s * 1e9));
@@ -192,6 +187,8 @@ filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks&
   for (const auto& kv : tracks_)
     if (!seen.count(kv.first) && std::find(use.begin(), use.end(), kv.first) == use.end()) use.push_back(kv.first);
   const std::vector<CloneBlock*> clones = f.clones("cam");
+  clone_index_.clear();
+  for (CloneBlock* c : clones) clone_index_[c->t_sensor_ns] = c;
   const bool full = static_cast<int>(clones.size()) > params_.max_clones;
   if (full) {
     const TimeNs t_old = clones.front()->t_sensor_ns;
@@ -211,8 +208,6 @@ filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks&
     tracks_.erase(id);
   }
   if (ls.rows() > 0) {
-    filter::compress(ls);
-    stats_.rows += ls.rows();
     result = f.update(ls);
     if (result.applied) ++stats_.updates;
   }
@@ -227,6 +222,9 @@ filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks&
     }
   }
   last_update_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+  timespec cpu1{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu1);
+  last_update_cpu_ms_ = (cpu1.tv_sec - cpu0.tv_sec) * 1e3 + (cpu1.tv_nsec - cpu0.tv_nsec) * 1e-6;
   return result;
 }
 

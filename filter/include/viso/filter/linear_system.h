@@ -29,6 +29,28 @@ void stack(LinearSystem& a, const LinearSystem& b);
 // isotropic noise. No-op otherwise. Requires noise_var (isotropic) noise.
 void compress(LinearSystem& ls);
 
+// Compression through the normal equations, for many stacked rows with isotropic noise: rows
+// are accumulated as A = H^T H, b = H^T r (a symmetric rank update per block of rows, no
+// stacked matrix), then factorised by pivoted LDLT, A = P^T L D L^T P, giving the square-root
+// system H_c = D^1/2 L^T P, r_c = D^-1/2 L^-1 P b with H_c^T H_c = A and H_c^T r_c = b: the same
+// EKF update as the stacked or QR-compressed system (pivots below rel_tol * max are dropped:
+// directions the rows do not observe).
+class NormalAccumulator {
+ public:
+  NormalAccumulator(std::vector<const StateBlock*> blocks, double noise_var);
+  // Adds rows (H over the same blocks, in the same column layout).
+  void add(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& r);
+  int rows_added() const { return rows_; }
+  LinearSystem compressed(double rel_tol = 1e-12) const;
+
+ private:
+  std::vector<const StateBlock*> blocks_;
+  double noise_var_;
+  Eigen::MatrixXd A_;
+  Eigen::VectorXd b_;
+  int rows_ = 0;
+};
+
 // Left-nullspace projection: given [H_x | H_f] r with H_f (rows x k, full column rank), replaces
 // (H_x, r) by (N^T H_x, N^T r) where N^T H_f = 0 (rows - k rows), by Householder QR of H_f.
 // Noise must be isotropic (it stays so). Returns false when rows <= k.

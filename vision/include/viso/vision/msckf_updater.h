@@ -4,7 +4,7 @@
 // features whose track ended (lost_ids) or that reach the oldest clone of a full window:
 // stereo-aided multi-view triangulation, Jacobians w.r.t. clones and camera-IMU extrinsics,
 // left-nullspace projection of the feature, per-feature chi-square gate, stacking, QR
-// compression, one EKF update; then the oldest clone is marginalised.
+// compression (normal equations + pivoted LDLT, filter::NormalAccumulator), one EKF update; then the oldest clone is marginalised.
 // Online calibration: T_IC0, T_IC1 (PoseBlocks "T_IC0"/"T_IC1") and t_d (VectorBlock
 // "t_d_cam", t_imu = t_cam + t_d) are state blocks when enabled; t_d enters through the clones'
 // cross-covariance (Filter::augment_clone).
@@ -92,8 +92,9 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   bool linearize(const filter::Filter& f, const std::vector<MsckfObservation>& obs,
                  const Vec3& p_FinW, bool use_fej, FeatureLinearization* out) const;
 
-  // Timings of the last process() call, ms.
+  // Timings of the last process() call, ms: wall clock and this thread's CPU time.
   double last_update_ms() const { return last_update_ms_; }
+  double last_update_cpu_ms() const { return last_update_cpu_ms_; }
   std::size_t num_tracked_features() const { return tracks_.size(); }
 
  private:
@@ -107,6 +108,8 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   filter::Chi2Table chi2_;
   std::unordered_map<std::uint64_t, std::vector<MsckfObservation>> tracks_;
   double last_update_ms_ = 0.0;
+  double last_update_cpu_ms_ = 0.0;
+  std::unordered_map<TimeNs, filter::CloneBlock*> clone_index_;  // window by camera stamp
 };
 
 }  // namespace viso::vision
