@@ -148,7 +148,9 @@ CloneBlock* Filter::clone_at(const std::string& group, TimeNs t_sensor_ns) const
 }
 
 UpdateResult Filter::update(const LinearSystem& ls, double chi2_limit) {
-  return state().update(ls, chi2_limit, params_.joseph_update);
+  const UpdateResult r = state().update(ls, chi2_limit, params_.joseph_update);
+  if (r.applied) pred_t_ns_ = 0;  // the IMU-rate prediction restarts from the corrected state
+  return r;
 }
 
 void Filter::marginalize(const StateBlock* block) { state().marginalize(block); }

@@ -4,6 +4,9 @@
 #include <random>
 
 #include "sim_feature_world.h"
+#include <sstream>
+
+#include "viso/core/config.h"
 #include "viso/filter/error_state.h"
 #include "viso/filter/imu_propagator.h"
 #include "viso/vision/msckf_updater.h"
@@ -148,4 +151,18 @@ TEST_CASE("stereo multi-view triangulation recovers the point", "[vision][msckf]
   std::vector<BearingView> bad = {views[0], views[1]};
   bad[1].xy = Eigen::Vector2d(5.0, 0.0);
   CHECK_FALSE(triangulate(bad, tp, &p));
+}
+
+TEST_CASE("MSCKF params are visitable for the config", "[vision][msckf][config]") {
+  MsckfParams p;
+  std::string yaml;
+  {
+    std::ostringstream o;
+    config::Writer w(o);
+    p.visit(w);
+    yaml = o.str();
+  }
+  CHECK(yaml.find("max_clones: 11") != std::string::npos);
+  CHECK(yaml.find("triangulation:") != std::string::npos);
+  CHECK(yaml.find("max_reproj_error") != std::string::npos);
 }

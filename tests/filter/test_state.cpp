@@ -2,7 +2,12 @@
 #include <catch2/catch.hpp>
 #include <random>
 
+#include <cstdio>
+#include <fstream>
+
+#include "viso/core/config.h"
 #include "viso/filter/chi2.h"
+#include "viso/filter/filter_params.h"
 #include "viso/filter/linear_system.h"
 #include "viso/filter/state.h"
 
@@ -158,4 +163,26 @@ TEST_CASE("QR compression and left-nullspace projection preserve the update", "[
   Eigen::VectorXd r2 = Hf0 * Vec3(1, -2, 3);
   project_left_nullspace(Hx2, Hf2, r2);
   CHECK(r2.norm() < 1e-12);
+}
+
+TEST_CASE("filter params dump and load through the config visitor", "[filter][config]") {
+  const std::string yaml = config::dump_yaml(FilterParams());
+  CHECK(yaml.find("use_fej") != std::string::npos);
+  CHECK(yaml.find("fallback_after_s") != std::string::npos);
+  const std::string path = std::string(VISO_BINARY_DIR) + "/test_filter_params.yaml";
+  {
+    std::ofstream f(path);
+    f << "use_fej: false\ninit:\n  window_s: 0.5\nzupt:\n  enabled: false\n";
+  }
+  FilterParams p;
+  config::load_yaml_file(path, p);
+  CHECK_FALSE(p.use_fej);
+  CHECK(p.init.window_s == 0.5);
+  CHECK_FALSE(p.zupt.enabled);
+  {
+    std::ofstream f(path);
+    f << "init:\n  windw_s: 0.5\n";
+  }
+  CHECK_THROWS_WITH(config::load_yaml_file(path, p), Catch::Contains("init.windw_s"));
+  std::remove(path.c_str());
 }
