@@ -109,6 +109,10 @@ void SimFeatureWorld::generate_frames() {
       vision::FeatureObservation o;
       o.id = id;
       pl += Eigen::Vector2d(N(rng_), N(rng_));
+      if (U(rng_) < cfg_.outlier_fraction) {
+        const double a = 2 * M_PI * U(rng_), d = 10.0 + 30.0 * U(rng_);
+        pl += d * Eigen::Vector2d(std::cos(a), std::sin(a));
+      }
       o.px_left = pl.cast<float>();
       o.xy_left = Eigen::Vector2d((pl.x() - cu) / f, (pl.y() - cv) / f);
       if (project(T_WC1, landmarks_[li], &pr)) {

@@ -44,3 +44,24 @@ TEST_CASE("simulated VIO run is consistent with its covariance", "[filter][vio][
   CHECK(std::abs(r.td_est_s - cfg.time_offset_true_s) < 1e-3);
   CHECK(r.pose_callbacks > 2000);
 }
+
+TEST_CASE("simulated VIO run survives wrong matches through the gates", "[filter][vio][sim]") {
+  test::SimConfig cfg;
+  cfg.duration_s = 10.0;
+  cfg.seed = 7;
+  cfg.outlier_fraction = 0.02;  // 2% of observations 10-40 px off
+  const test::SimFeatureWorld world(cfg);
+  const test::VioRunResult r = test::run_vio(world, filter::FilterParams(), vision::MsckfParams(), 7);
+  REQUIRE(r.t_s.size() > 150);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < r.t_s.size(); ++k) worst = std::max(worst, r.err_p_m[k] / r.sigma_p_m[k]);
+  const double mean_nees = std::accumulate(r.nees_p.begin(), r.nees_p.end(), 0.0) / r.nees_p.size();
+  INFO("gated " << r.stats.gated_out << " of " << r.stats.measurements << ", failed " << r.stats.failed
+                << ", mean NEES p " << mean_nees << ", worst err/sigma " << worst);
+  // A track with an outlier is either refused by triangulation or by the chi2 gate.
+  // About 1 - 0.98^len ~ 15% of tracks carry a wrong match (plus the 5% the 95% gate refuses).
+  CHECK(r.stats.gated_out + r.stats.failed > 0.08 * r.stats.measurements);
+  CHECK(mean_nees < 9.0);
+  CHECK(worst < 5.0);
+  CHECK(r.err_p_m.back() < 0.2);
+}

@@ -5,11 +5,26 @@
 #include <ctime>
 #include <unordered_set>
 
+#include "viso/core/csv.h"
+
 namespace viso::vision {
 
 using filter::CloneBlock;
 using filter::LinearSystem;
 using filter::StateBlock;
+
+StereoRigModel stereo_rig_from(const RigCalibration& rig) {
+  if (!rig.cam0 || !rig.cam1 || !rig.cam0->camera || !rig.cam1->camera)
+    throw InputError("stereo rig: cam0 and cam1 camera sensor.yaml files are required");
+  StereoRigModel m;
+  const Pose T_IB = rig.imu0.T_BS.inverse();
+  m.T_IC0 = T_IB * rig.cam0->T_BS;
+  m.T_IC1 = T_IB * rig.cam1->T_BS;
+  m.fu0 = rig.cam0->camera->fu;
+  m.fu1 = rig.cam1->camera->fu;
+  m.time_offset_s = ns_to_sec(rig.cam0->time_offset_ns - rig.imu0.time_offset_ns);
+  return m;
+}
 
 MsckfUpdater::MsckfUpdater(const MsckfParams& params, const StereoRigModel& rig)
     : params_(params), rig_(rig), chi2_(params.chi2_probability, 300) {}

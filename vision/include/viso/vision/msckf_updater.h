@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "viso/core/calibration.h"
 #include "viso/filter/chi2.h"
 #include "viso/filter/filter.h"
 #include "viso/filter/updater.h"
@@ -57,6 +58,10 @@ struct StereoRigModel {
   double fu0 = 458.0, fu1 = 458.0;  // focal lengths, px (noise conversion)
   double time_offset_s = 0.0;   // initial t_d (t_imu = t_cam + t_d)
 };
+
+// The rig from a sequence's sensor.yaml files: T_IC = T_BI^-1 T_BC (body B, IMU I = imu0), focal
+// lengths, t_d = cam0's time_offset minus imu0's. Throws InputError if cam0 or cam1 is missing.
+StereoRigModel stereo_rig_from(const RigCalibration& rig);
 
 // One observation of a feature at one camera clone.
 struct MsckfObservation {
