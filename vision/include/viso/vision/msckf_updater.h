@@ -4,7 +4,7 @@
 // features whose track ended (lost_ids) or that reach the oldest clone of a full window:
 // stereo-aided multi-view triangulation, Jacobians w.r.t. clones and camera-IMU extrinsics,
 // left-nullspace projection of the feature, per-feature chi-square gate, stacking, QR
-// compression, one EKF update; then the oldest clone is marginalised.
+// compression (normal equations + pivoted LDLT, filter::NormalAccumulator), one EKF update; then the oldest clone is marginalised.
 // Online calibration: T_IC0, T_IC1 (PoseBlocks "T_IC0"/"T_IC1") and t_d (VectorBlock
 // "t_d_cam", t_imu = t_cam + t_d) are state blocks when enabled; t_d enters through the clones'
 // cross-covariance (Filter::augment_clone).
@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "viso/core/calibration.h"
 #include "viso/filter/chi2.h"
 #include "viso/filter/filter.h"
 #include "viso/filter/updater.h"
@@ -58,6 +59,10 @@ struct StereoRigModel {
   double time_offset_s = 0.0;   // initial t_d (t_imu = t_cam + t_d)
 };
 
+// The rig from a sequence's sensor.yaml files: T_IC = T_BI^-1 T_BC (body B, IMU I = imu0), focal
+// lengths, t_d = cam0's time_offset minus imu0's. Throws InputError if cam0 or cam1 is missing.
+StereoRigModel stereo_rig_from(const RigCalibration& rig);
+
 // One observation of a feature at one camera clone.
 struct MsckfObservation {
   TimeNs t_ns = 0;  // camera stamp = clone key
@@ -92,8 +97,9 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   bool linearize(const filter::Filter& f, const std::vector<MsckfObservation>& obs,
                  const Vec3& p_FinW, bool use_fej, FeatureLinearization* out) const;
 
-  // Timings of the last process() call, ms.
+  // Timings of the last process() call, ms: wall clock and this thread's CPU time.
   double last_update_ms() const { return last_update_ms_; }
+  double last_update_cpu_ms() const { return last_update_cpu_ms_; }
   std::size_t num_tracked_features() const { return tracks_.size(); }
 
  private:
@@ -107,6 +113,8 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   filter::Chi2Table chi2_;
   std::unordered_map<std::uint64_t, std::vector<MsckfObservation>> tracks_;
   double last_update_ms_ = 0.0;
+  double last_update_cpu_ms_ = 0.0;
+  std::unordered_map<TimeNs, filter::CloneBlock*> clone_index_;  // window by camera stamp
 };
 
 }  // namespace viso::vision
