@@ -117,9 +117,7 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   track_temporal(R_C0prev_C0cur, out);  // fills cur_ with the surviving tracks
 
   t0 = Clock::now();
-  const size_t n_tracked = cur_.size();
-  prune_and_detect();
-  out->num_detected = static_cast<int>(cur_.size() - std::min(cur_.size(), n_tracked));
+  out->num_detected = prune_and_detect();
   timings_.detect_ms = ms_since(t0);
 
   t0 = Clock::now();

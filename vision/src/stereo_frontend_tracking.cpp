@@ -91,7 +91,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   timings_.ransac_ms = ms_since(t1);
 }
 
-void StereoFrontend::prune_and_detect() {
+int StereoFrontend::prune_and_detect() {
   const CameraIntrinsics& cam = rig_.cam0();
   // Thin the tracks to the grid's cap and minimum distance, oldest first (ties: older id).
   order_.resize(cur_.size());
@@ -124,11 +124,12 @@ void StereoFrontend::prune_and_detect() {
   cur_.xy_right.resize(w);
   cur_.depth_m.resize(w);
 
-  if (static_cast<double>(w) >= p_.redetect_ratio * p_.max_features) return;
+  if (static_cast<double>(w) >= p_.redetect_ratio * p_.max_features) return 0;
   new_pts_.clear();
   grid_.detect(cur_left_, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);
   for (const cv::Point2f& q : new_pts_)
     cur_.push(next_id_++, q, undistort(cam, q), 1, false, q, kNaN);
+  return static_cast<int>(new_pts_.size());
 }
 
 double StereoFrontend::median_depth() {

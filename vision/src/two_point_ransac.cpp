@@ -3,24 +3,52 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace viso::vision {
 
-int TwoPointRansac::score(const Eigen::Vector3d& t, double thr_n,
-                          std::vector<std::uint8_t>* mask) const {
+double TwoPointRansac::score(const Eigen::Vector3d& t, double thr_n,
+                             std::vector<std::uint8_t>* mask, int* n_inliers) const {
+  // MSAC cost: sum of min(d^2, thr^2) over the squared distances d^2 of x to the epipolar
+  // line l = t x y (normalised units). Ranks hypotheses better than the inlier count when the
+  // parallax is low and many hypotheses reach similar counts.
   int n_in = 0;
+  double cost = 0.0;
   const double thr2 = thr_n * thr_n;
   for (size_t i = 0; i < y_.size(); ++i) {
-    const Eigen::Vector3d l = t.cross(y_[i]);  // epipolar line of y in the current image
+    const Eigen::Vector3d l = t.cross(y_[i]);
     const double d = x_[i].dot(l);
     const double ll = l.x() * l.x() + l.y() * l.y();
-    // d^2 / ll < thr^2; a vanishing line (y along t, at the epipole) is consistent with any x.
+    // d^2 / ll <= thr^2; a vanishing line (y along t, at the epipole) fits any x.
     const bool ok = d * d <= thr2 * ll;
+    cost += ok ? (ll > 0 ? d * d / ll : 0.0) : thr2;
     if (mask) (*mask)[i] = ok;
     n_in += ok;
   }
-  return n_in;
+  if (n_inliers) *n_inliers = n_in;
+  return cost;
+}
+
+Eigen::Vector3d TwoPointRansac::refine(const Eigen::Vector3d& t0,
+                                       const std::vector<std::uint8_t>& mask) const {
+  // Geometric least squares on the inliers: minimise sum (t . a_i)^2 / |l_i|^2, with the line
+  // norms |l_i| = |(t x y_i)_xy| taken at the previous estimate (iteratively reweighted); each
+  // step is the smallest eigenvector of sum w_i a_i a_i^T.
+  Eigen::Vector3d t = t0;
+  for (int it = 0; it < 3; ++it) {
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < a_.size(); ++i) {
+      if (!mask[i]) continue;
+      const Eigen::Vector3d l = t.cross(y_[i]);
+      const double ll = l.x() * l.x() + l.y() * l.y();
+      if (ll < 1e-12) continue;
+      M.noalias() += (a_[i] / ll) * a_[i].transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);
+    t = es.eigenvectors().col(0);
+  }
+  return t;
 }
 
 TwoPointRansacResult TwoPointRansac::run(const std::vector<Eigen::Vector2d>& xy_prev,
@@ -49,11 +77,15 @@ TwoPointRansacResult TwoPointRansac::run(const std::vector<Eigen::Vector2d>& xy_
   const double thr_n = threshold_px / focal_px;
 
   std::uniform_int_distribution<size_t> pick(0, n - 1);
-  int best = -1;
+  double best_cost = std::numeric_limits<double>::infinity();
+  int best_n = -1;
   Eigen::Vector3d best_t = Eigen::Vector3d::UnitZ();
-  int needed = max_iterations;
+  // At least kMinIterations: the adaptive count alone stops after ~8 samples at 70% inliers,
+  // too few when two low-parallax samples give a poor direction. A sample costs ~1 us.
+  constexpr int kMinIterations = 25;
+  int needed = std::min(max_iterations, kMinIterations);
   int it = 0;
-  for (; it < needed && it < max_iterations; ++it) {
+  for (; it < std::max(needed, std::min(kMinIterations, max_iterations)); ++it) {
     const size_t i = pick(rng_);
     size_t j = pick(rng_);
     if (j == i) j = (i + 1) % n;
@@ -61,42 +93,41 @@ TwoPointRansacResult TwoPointRansac::run(const std::vector<Eigen::Vector2d>& xy_
     const double tn = t.norm();
     if (tn < 1e-12) continue;
     t /= tn;
-    const int s = score(t, thr_n, nullptr);
-    if (s > best) {
-      best = s;
-      best_t = t;
-      // Iterations for `confidence` of drawing two inliers at the current inlier ratio.
-      const double w = static_cast<double>(s) / static_cast<double>(n);
-      const double p_fail = 1.0 - w * w;
-      if (p_fail <= 1e-12) {
-        needed = it + 1;
-      } else {
-        const double k = std::log(1.0 - confidence) / std::log(p_fail);
-        needed = static_cast<int>(std::min<double>(max_iterations, std::ceil(k)));
-      }
+    int s = 0;
+    double c = score(t, thr_n, nullptr, &s);
+    if (c >= best_cost) continue;
+    // Local optimisation (LO-RANSAC): re-fit the direction to its inliers while the cost drops.
+    for (int lo = 0; lo < 2; ++lo) {
+      score(t, thr_n, inlier, nullptr);
+      const Eigen::Vector3d t_ref = refine(t, *inlier);
+      int s_ref = 0;
+      const double c_ref = score(t_ref, thr_n, nullptr, &s_ref);
+      if (c_ref >= c) break;
+      c = c_ref;
+      s = s_ref;
+      t = t_ref;
+    }
+    best_cost = c;
+    best_n = s;
+    best_t = t;
+    // Iterations for `confidence` of drawing two inliers at the current inlier ratio.
+    const double w = static_cast<double>(s) / static_cast<double>(n);
+    const double p_fail = 1.0 - w * w;
+    if (p_fail <= 1e-12) {
+      needed = it + 1;
+    } else {
+      const double k = std::log(1.0 - confidence) / std::log(p_fail);
+      needed = static_cast<int>(std::min<double>(max_iterations, std::ceil(k)));
     }
   }
   res.iterations = it;
-  if (best < 0) {  // every pair degenerate (all points on one line through the epipole)
+  if (best_n < 0) {  // every pair degenerate (all points on one line through the epipole)
     res.num_inliers = static_cast<int>(n);
     return res;
   }
-  score(best_t, thr_n, inlier);
-
-  // Refine t on the inliers: the unit vector minimising sum (t . a_i)^2.
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < n; ++i)
-    if ((*inlier)[i]) M.noalias() += a_[i] * a_[i].transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);
-  const Eigen::Vector3d t_ref = es.eigenvectors().col(0);
-  const int s_ref = score(t_ref, thr_n, nullptr);
-  if (s_ref >= best) {
-    best = s_ref;
-    best_t = t_ref;
-    score(best_t, thr_n, inlier);
-  }
+  score(best_t, thr_n, inlier, &best_n);
   res.t_dir = best_t;
-  res.num_inliers = best;
+  res.num_inliers = best_n;
   return res;
 }
 

@@ -82,7 +82,7 @@ class StereoFrontend {
 
   void preprocess(const cv::Mat& in, const std::string& path, cv::Mat* grey);
   void track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out);
-  void prune_and_detect();
+  int prune_and_detect();  // returns the number of new features
   void match_stereo();
   double median_depth();
 

@@ -42,7 +42,9 @@ class TwoPointRansac {
                            std::vector<std::uint8_t>* inlier);
 
  private:
-  int score(const Eigen::Vector3d& t, double thr_n, std::vector<std::uint8_t>* mask) const;
+  double score(const Eigen::Vector3d& t, double thr_n, std::vector<std::uint8_t>* mask,
+               int* n_inliers) const;
+  Eigen::Vector3d refine(const Eigen::Vector3d& t0, const std::vector<std::uint8_t>& mask) const;
 
   std::mt19937 rng_;
   std::vector<Eigen::Vector3d> y_, x_, a_;  // rotated previous bearing, current, y x x (reused)

@@ -1,0 +1,204 @@
+// The stereo front-end on rendered images of a textured plane, checked against the true geometry.
+#include <catch2/catch.hpp>
+#include <opencv2/imgproc.hpp>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "synthetic_stereo.h"
+#include "viso/core/config.h"
+#include "viso/vision/stereo_frontend.h"
+
+using namespace viso;
+using namespace viso::vision;
+
+namespace {
+
+constexpr TimeNs kDt = 50'000'000;  // 20 Hz
+
+Eigen::Matrix3d rotation_prior(int k) {  // R_C(k-1)C(k)
+  return test::SyntheticStereo::T_WC0(k - 1).R.transpose() * test::SyntheticStereo::T_WC0(k).R;
+}
+
+const test::SyntheticStereo& scene() {
+  static const test::SyntheticStereo s;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("front-end: stereo matches and temporal tracks follow the true geometry", "[vision]") {
+  const auto& sc = scene();
+  StereoFrontend fe(StereoFrontendParams{}, sc.rig());
+  const Pose T_C0C1 = sc.T_C0C1();
+  std::map<std::uint64_t, Eigen::Vector2d> last_px;  // id -> cam0 pixel in the previous frame
+  std::set<std::uint64_t> first_ids, ever_lost;
+  double sum_stereo = 0, sum_temporal = 0;
+  int n_stereo = 0, n_stereo_bad = 0, n_temporal = 0, n_obs = 0;
+  const int frames = 25;
+  FrameTracks tr;
+  for (int k = 0; k < frames; ++k) {
+    const Pose T_WC0 = test::SyntheticStereo::T_WC0(k);
+    fe.process(sc.render(T_WC0, k * kDt), k ? rotation_prior(k) : Eigen::Matrix3d::Identity(), &tr);
+    CHECK(tr.t_ns == k * kDt);
+    std::map<std::uint64_t, Eigen::Vector2d> now;
+    for (const FeatureObservation& o : tr.observations) {
+      const Eigen::Vector2d px = o.px_left.cast<double>();
+      CHECK((sc.cam0().distort_project(o.xy_left) - px).norm() < 1e-3);
+      CHECK(!ever_lost.count(o.id));  // ids are never reused
+      if (o.has_right) {
+        Eigen::Vector2d px1_true;
+        REQUIRE(sc.transfer(px, sc.cam0(), T_WC0, sc.cam1(), T_WC0 * T_C0C1, &px1_true));
+        const double e = (sc.cam1().distort_project(o.xy_right) - px1_true).norm();
+        sum_stereo += e;
+        n_stereo_bad += e > 0.5;
+        ++n_stereo;
+      }
+      auto it = last_px.find(o.id);
+      if (it != last_px.end()) {
+        Eigen::Vector2d px_true;
+        REQUIRE(sc.transfer(it->second, sc.cam0(), test::SyntheticStereo::T_WC0(k - 1), sc.cam0(),
+                            T_WC0, &px_true));
+        sum_temporal += (px - px_true).norm();
+        ++n_temporal;
+      }
+      now[o.id] = px;
+      ++n_obs;
+      if (k == 0) first_ids.insert(o.id);
+    }
+    for (std::uint64_t id : tr.lost_ids) {
+      CHECK(last_px.count(id) == 1);  // lost tracks existed in the previous frame
+      CHECK(!now.count(id));          // and are not observed in this one
+      ever_lost.insert(id);
+    }
+    if (k > 0) CHECK(tr.num_tracked == static_cast<int>(now.size()) - tr.num_detected);
+    last_px = std::move(now);
+  }
+  INFO("stereo " << n_stereo << " of " << n_obs << ", mean err " << sum_stereo / n_stereo
+                 << " px, > 0.5 px: " << n_stereo_bad << "; temporal mean err "
+                 << sum_temporal / n_temporal << " px over " << n_temporal);
+  CHECK(n_obs > frames * 120);
+  CHECK(n_stereo > 0.85 * n_obs);
+  CHECK(sum_stereo / n_stereo < 0.15);
+  CHECK(n_stereo_bad < 0.02 * n_stereo);
+  CHECK(sum_temporal / n_temporal < 0.3);
+  // Ids persist: most first-frame features still tracked after 24 frames (~0.5 m, 5 deg).
+  int survived = 0;
+  for (std::uint64_t id : first_ids) survived += last_px.count(id);
+  CHECK(survived > 0.4 * first_ids.size());
+  // The database holds every survivor's full history.
+  const FeatureTrack* t = fe.database().find(*first_ids.begin());
+  if (t) CHECK(t->t_ns.size() == static_cast<size_t>(frames));
+}
+
+TEST_CASE("front-end: grid bucketing caps every cell and spreads features", "[vision]") {
+  const auto& sc = scene();
+  StereoFrontendParams p;
+  StereoFrontend fe(p, sc.rig());
+  GridDetector grid(p, sc.cam0().width, sc.cam0().height);
+  for (int k = 0; k < 8; ++k) {
+    const FrameTracks tr = fe.process(sc.render(test::SyntheticStereo::T_WC0(k), k * kDt),
+                                      k ? rotation_prior(k) : Eigen::Matrix3d::Identity());
+    std::vector<int> count(grid.num_cells(), 0);
+    for (const auto& o : tr.observations) ++count[grid.cell_of(cv::Point2f(o.px_left.x(), o.px_left.y()))];
+    int occupied = 0;
+    for (int c : count) {
+      CHECK(c <= grid.cell_cap());
+      occupied += c > 0;
+    }
+    CHECK(occupied >= 0.9 * grid.num_cells());  // the plane fills the view
+    CHECK(static_cast<int>(tr.observations.size()) <= p.max_features);
+    for (size_t i = 0; i < tr.observations.size(); ++i)
+      for (size_t j = i + 1; j < tr.observations.size(); ++j)
+        CHECK((tr.observations[i].px_left - tr.observations[j].px_left).norm() >=
+              p.min_distance_px - 1e-3);
+  }
+}
+
+// A patch that slides down across the view while the camera moves sideways: KLT follows it
+// faithfully, only the epipolar geometry of the camera motion (RANSAC) can reject it.
+TEST_CASE("front-end: RANSAC with the IMU rotation rejects an independently moving patch", "[vision]") {
+  const auto& sc = scene();
+  cv::Mat patch(110, 110, CV_8U);
+  cv::RNG rng(99);
+  rng.fill(patch, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(patch, patch, cv::Size(0, 0), 2.0);
+  cv::normalize(patch, patch, 40, 220, cv::NORM_MINMAX);
+  auto run = [&](bool use_ransac, int* inside_tracked, int* rejected) {
+    StereoFrontendParams p;
+    p.use_ransac = use_ransac;
+    StereoFrontend fe(p, sc.rig());
+    *inside_tracked = *rejected = 0;
+    for (int k = 0; k < 12; ++k) {
+      StereoFrame f = sc.render(test::SyntheticStereo::T_WC0(k), k * kDt);
+      const cv::Rect box(330, 120 + 4 * k, patch.cols, patch.rows);  // 4 px / frame down
+      patch.copyTo(f.left(box));
+      patch.copyTo(f.right(box - cv::Point(20, 0)));
+      const FrameTracks tr = fe.process(f, k ? rotation_prior(k) : Eigen::Matrix3d::Identity());
+      *rejected += tr.num_rejected;
+      if (k < 3) continue;
+      const cv::Rect core(box.x + 10, box.y + 10, box.width - 20, box.height - 20);
+      for (const auto& o : tr.observations) {
+        const FeatureTrack* t = fe.database().find(o.id);
+        if (t && t->t_ns.size() >= 2 && core.contains(cv::Point(o.px_left.x(), o.px_left.y())))
+          ++*inside_tracked;
+      }
+    }
+  };
+  int inside_without = 0, rejected_without = 0, inside_with = 0, rejected_with = 0;
+  run(false, &inside_without, &rejected_without);
+  run(true, &inside_with, &rejected_with);
+  INFO("tracked inside the patch: " << inside_without << " without RANSAC, " << inside_with
+                                    << " with; rejected " << rejected_with);
+  CHECK(inside_without >= 10);  // the scene does produce patch tracks
+  CHECK(inside_with == 0);
+  CHECK(rejected_with >= rejected_without + 5);
+}
+
+TEST_CASE("front-end: bad input is an error, colour input is converted", "[vision]") {
+  const auto& sc = scene();
+  StereoFrontend fe(StereoFrontendParams{}, sc.rig());
+  StereoFrame f = sc.render(test::SyntheticStereo::T_WC0(0), 0);
+  StereoFrame empty = f;
+  empty.right = cv::Mat();
+  empty.right_path = "cam1/data/0.png";
+  CHECK_THROWS_WITH(fe.process(empty), Catch::Contains("cam1/data/0.png"));
+  StereoFrame small = f;
+  cv::resize(f.left, small.left, cv::Size(376, 240));
+  CHECK_THROWS_AS(fe.process(small), InputError);
+  StereoFrame wide = f;
+  f.left.convertTo(wide.left, CV_16U);
+  CHECK_THROWS_AS(fe.process(wide), InputError);
+  CHECK_THROWS_AS(fe.process(f, 2.0 * Eigen::Matrix3d::Identity()), InputError);
+  StereoFrame colour = f;
+  cv::cvtColor(f.left, colour.left, cv::COLOR_GRAY2BGR);
+  const FrameTracks a = fe.process(colour);
+  CHECK(a.num_detected > 100);
+  CHECK_THROWS_AS(fe.process(colour), InputError);  // same time again
+  fe.reset();
+  StereoFrame g = sc.render(test::SyntheticStereo::T_WC0(1), kDt);
+  const FrameTracks b = fe.process(g);
+  CHECK(b.lost_ids.size() == a.observations.size());  // reset ends every track
+  CHECK(b.num_tracked == 0);
+}
+
+TEST_CASE("front-end params: every key loads and dumps through the config visitor", "[vision]") {
+  StereoFrontendParams p;
+  const std::string yaml = config::dump_yaml(p);
+  CHECK(yaml.find("ransac_threshold_px") != std::string::npos);
+  CHECK(yaml.find("clahe_clip_limit") != std::string::npos);
+  const std::string path = std::string(VISO_BINARY_DIR) + "/test_vision_params.yaml";
+  {
+    std::ofstream o(path);
+    o << "max_features: 120\nklt_window_px: 21\nuse_clahe: false\n";
+  }
+  config::load_yaml_file(path, p);
+  CHECK(p.max_features == 120);
+  CHECK(p.klt_window_px == 21);
+  CHECK(!p.use_clahe);
+  {
+    std::ofstream o(path);
+    o << "max_featurez: 120\n";
+  }
+  CHECK_THROWS_AS(config::load_yaml_file(path, p), InputError);
+}
