@@ -3,6 +3,7 @@
 #include <opencv2/video/tracking.hpp>
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -12,10 +13,17 @@
 namespace viso::vision {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+// Stage timer: CPU time of the calling thread (what one core spends, unaffected by other
+// processes sharing the machine).
+struct Clock {
+  using time_point = double;
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  }
+};
+double ms_since(double t0) { return Clock::now() - t0; }
 }  // namespace
 
 void StereoFrontend::Tracks::clear() {
@@ -94,6 +102,7 @@ FrameTracks StereoFrontend::process(const StereoFrame& frame, const Eigen::Matri
 void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_C0prev_C0cur,
                              FrameTracks* out) {
   const auto t_start = Clock::now();
+  const auto wall_start = std::chrono::steady_clock::now();
   if (!R_C0prev_C0cur.allFinite() ||
       (R_C0prev_C0cur.transpose() * R_C0prev_C0cur - Eigen::Matrix3d::Identity()).norm() > 1e-6)
     throw InputError("stereo front-end: the rotation prior is not a rotation matrix");
@@ -154,6 +163,8 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   last_t_ns_ = frame.t_ns;
   last_t_ns_set_ = true;
   timings_.total_ms = ms_since(t_start);
+  timings_.total_wall_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start).count();
 }
 
 }  // namespace viso::vision

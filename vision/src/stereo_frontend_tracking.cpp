@@ -2,6 +2,7 @@
 #include <opencv2/video/tracking.hpp>
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -11,10 +12,17 @@
 namespace viso::vision {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+// Stage timer: CPU time of the calling thread (what one core spends, unaffected by other
+// processes sharing the machine).
+struct Clock {
+  using time_point = double;
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  }
+};
+double ms_since(double t0) { return Clock::now() - t0; }
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool inside(const CameraIntrinsics& cam, const cv::Point2f& px, double border) {

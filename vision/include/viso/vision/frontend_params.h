@@ -23,9 +23,9 @@ struct StereoFrontendParams {
   double redetect_ratio = 0.95;  // detect only when tracks < redetect_ratio * max_features
 
   // Pyramidal KLT, shared pyramids for temporal and stereo tracking.
-  int klt_window_px = 15;
-  int klt_levels = 3;  // pyramid levels above the full image
-  int klt_iterations = 20;
+  int klt_window_px = 13;
+  int klt_levels = 2;  // pyramid levels above the full image (search range ~ window * 2^levels)
+  int klt_iterations = 15;
   double klt_epsilon = 0.03;
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
   bool stereo_fb_check = true;   // also check left->right matches forward-backward

@@ -31,7 +31,8 @@
 
 namespace viso::vision {
 
-// Wall-clock time of the last process() call per stage, ms.
+// Time of the last process() call per stage: CPU time of the calling thread, ms (plus the
+// wall-clock total).
 struct FrontendTimings {
   double preprocess_ms = 0;  // grey conversion, CLAHE, pyramids
   double temporal_ms = 0;    // KLT k-1 -> k with forward-backward check
@@ -39,6 +40,7 @@ struct FrontendTimings {
   double detect_ms = 0;      // grid pruning and FAST
   double stereo_ms = 0;      // KLT cam0 -> cam1 with checks
   double total_ms = 0;
+  double total_wall_ms = 0;
 };
 
 class StereoFrontend {
