@@ -49,7 +49,8 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
   const int n = 200;
   std::vector<StereoFrame> frames;
   for (int k = 0; k < n; ++k) frames.push_back(scene.render(bench_pose(k), k * 50'000'000LL));
-  StereoFrontend fe(StereoFrontendParams{}, scene.rig());
+  auto run = [&](const char* name, const StereoFrontendParams& params) {
+  StereoFrontend fe(params, scene.rig());
   FrameTracks tr;
   Stat cpu, total, pre, temporal, ransac, detect, stereo, feats, with_right;
   for (int k = 0; k < n; ++k) {
@@ -72,8 +73,7 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
     for (const auto& o : tr.observations) r += o.has_right;
     with_right.v.push_back(r);
   }
-  cv::setNumThreads(threads_before);
-  std::cout << "stereo front-end, " << total.v.size() << " frames 752x480, 1 thread (thread CPU ms, mean / p99)\n"
+  std::cout << name << ": stereo front-end, " << total.v.size() << " frames 752x480, 1 thread (thread CPU ms, mean / p99)\n"
             << "  preprocess (CLAHE + pyramids) " << pre.mean() << " / " << pre.p99() << "\n"
             << "  temporal KLT + FB             " << temporal.mean() << " / " << temporal.p99() << "\n"
             << "  2-point RANSAC                " << ransac.mean() << " / " << ransac.p99() << "\n"
@@ -85,4 +85,15 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
             << "; front-end alone " << 50.0 / total.mean() << "x (wall) / " << 50.0 / cpu.mean()
             << "x (CPU) real time at 20 Hz\n";
   CHECK(feats.mean() > 100);
+  };
+  const StereoFrontendParams defaults;
+  run("defaults", defaults);
+  StereoFrontendParams lean = defaults;  // no stereo forward-backward check, fewer features
+  lean.stereo_fb_check = false;
+  lean.max_features = 150;
+  run("lean (stereo_fb_check: false, max_features: 150)", lean);
+  StereoFrontendParams no_clahe = lean;
+  no_clahe.use_clahe = false;
+  run("lean without CLAHE", no_clahe);
+  cv::setNumThreads(threads_before);
 }

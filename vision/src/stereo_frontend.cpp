@@ -24,6 +24,20 @@ struct Clock {
   }
 };
 double ms_since(double t0) { return Clock::now() - t0; }
+
+// Throws InputError naming the first unusable tunable (before any member is built from it).
+const StereoFrontendParams& validated(const StereoFrontendParams& params) {
+  if (params.klt_window_px < 5 || params.klt_levels < 0 || params.klt_iterations < 1)
+    throw InputError("stereo front-end: klt_window_px >= 5, klt_levels >= 0, klt_iterations >= 1");
+  if (params.clahe_tiles_x < 1 || params.clahe_tiles_y < 1 || params.clahe_clip_limit <= 0)
+    throw InputError("stereo front-end: CLAHE tiles and clip limit must be positive");
+  if (params.grid_cols < 1 || params.grid_rows < 1 || params.max_features < 1)
+    throw InputError("stereo front-end: grid_cols, grid_rows and max_features must be >= 1");
+  if (!(params.ransac_confidence > 0 && params.ransac_confidence < 1))
+    throw InputError("stereo front-end: ransac_confidence must be in (0, 1)");
+  return params;
+}
+
 }  // namespace
 
 void StereoFrontend::Tracks::clear() {
@@ -53,19 +67,16 @@ StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const RigCali
     : StereoFrontend(params, StereoRig::from_calibration(calib)) {}
 
 StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const StereoRig& rig)
-    : p_(params),
+    : p_(validated(params)),
       rig_(rig),
       grid_(params, rig.cam0().width, rig.cam0().height),
       ransac_(params.rng_seed),
+      clahe_(cv::createCLAHE(params.clahe_clip_limit,
+                             cv::Size(params.clahe_tiles_x, params.clahe_tiles_y))),
       db_(params.max_track_length > 0 ? static_cast<size_t>(params.max_track_length) : 0),
       win_(params.klt_window_px, params.klt_window_px),
       criteria_(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, params.klt_iterations,
                 params.klt_epsilon) {
-  if (params.klt_window_px < 5 || params.klt_levels < 0 || params.klt_iterations < 1)
-    throw InputError("stereo front-end: klt_window_px >= 5, klt_levels >= 0, klt_iterations >= 1");
-  if (params.clahe_tiles_x < 1 || params.clahe_tiles_y < 1 || params.clahe_clip_limit <= 0)
-    throw InputError("stereo front-end: CLAHE tiles and clip limit must be positive");
-  clahe_ = cv::createCLAHE(params.clahe_clip_limit, cv::Size(params.clahe_tiles_x, params.clahe_tiles_y));
 }
 
 void StereoFrontend::reset() {

@@ -92,8 +92,8 @@ class StereoFrontend {
   StereoRig rig_;
   GridDetector grid_;
   TwoPointRansac ransac_;
-  FeatureDatabase db_;
   cv::Ptr<cv::CLAHE> clahe_;
+  FeatureDatabase db_;
   cv::Size win_;
   cv::TermCriteria criteria_;
   std::uint64_t next_id_ = 1;
