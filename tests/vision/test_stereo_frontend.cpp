@@ -108,10 +108,12 @@ TEST_CASE("front-end: grid bucketing caps every cell and spreads features", "[vi
     }
     CHECK(occupied >= 0.9 * grid.num_cells());  // the plane fills the view
     CHECK(static_cast<int>(tr.observations.size()) <= p.max_features);
+    int too_close = 0;
     for (size_t i = 0; i < tr.observations.size(); ++i)
       for (size_t j = i + 1; j < tr.observations.size(); ++j)
-        CHECK((tr.observations[i].px_left - tr.observations[j].px_left).norm() >=
-              p.min_distance_px - 1e-3);
+        too_close += (tr.observations[i].px_left - tr.observations[j].px_left).norm() <
+                     p.min_distance_px - 1e-3;
+    CHECK(too_close == 0);
   }
 }
 
@@ -153,6 +155,37 @@ TEST_CASE("front-end: RANSAC with the IMU rotation rejects an independently movi
   CHECK(inside_without >= 10);  // the scene does produce patch tracks
   CHECK(inside_with == 0);
   CHECK(rejected_with >= rejected_without + 5);
+}
+
+// 5 deg of yaw per frame moves the image ~40 px, beyond KLT's search range (window * 2^levels /
+// 2 = 26 px): tracks survive only when the rotation prior seeds them, and only with the right
+// convention (R_C(k-1)C(k)); its transpose doubles the error instead.
+TEST_CASE("front-end: the IMU rotation prior carries tracks through fast turns", "[vision]") {
+  const auto& sc = scene();
+  auto pose = [](int k) {
+    return Pose(so3_exp(Eigen::Vector3d(0.0, 0.087 * k, 0.0)), Eigen::Vector3d(0.01 * k, 0, 0));
+  };
+  auto tracked_fraction = [&](int mode) {  // 0: prior, 1: identity, 2: transposed prior
+    StereoFrontend fe(StereoFrontendParams{}, sc.rig());
+    double sum = 0;
+    size_t before = 0;
+    for (int k = 0; k < 5; ++k) {
+      Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+      if (k > 0 && mode != 1) R = pose(k - 1).R.transpose() * pose(k).R;
+      if (mode == 2) R.transposeInPlace();
+      const FrameTracks tr = fe.process(sc.render(pose(k), k * kDt), R);
+      if (k > 0) sum += static_cast<double>(tr.num_tracked) / std::max<size_t>(1, before);
+      before = tr.observations.size();
+    }
+    return sum / 4;
+  };
+  const double with_prior = tracked_fraction(0), without = tracked_fraction(1),
+               transposed = tracked_fraction(2);
+  INFO("tracked fraction: prior " << with_prior << ", identity " << without << ", transposed "
+                                  << transposed);
+  CHECK(with_prior > 0.75);
+  CHECK(without < 0.5 * with_prior);
+  CHECK(transposed < 0.5 * with_prior);
 }
 
 TEST_CASE("front-end: bad input is an error, colour input is converted", "[vision]") {
