@@ -92,11 +92,21 @@ void SyntheticStereo::render_one(const CameraIntrinsics& cam, const cv::Mat& xy,
   cv::remap(texture_, *img, map_u, map_v, cv::INTER_LINEAR, cv::BORDER_REFLECT);
 }
 
-StereoFrame SyntheticStereo::render(const Pose& T_WC0, TimeNs t_ns) const {
+StereoFrame SyntheticStereo::render(const Pose& T_WC0, TimeNs t_ns, double noise_sigma) const {
   StereoFrame f;
   f.t_ns = f.t_right_ns = t_ns;
   render_one(cam0(), xy0_, T_WC0, &f.left);
   render_one(cam1(), xy1_, T_WC0 * T_C0C1(), &f.right);
+  if (noise_sigma > 0) {
+    cv::RNG rng(static_cast<std::uint64_t>(t_ns) + 1);
+    for (cv::Mat* img : {&f.left, &f.right}) {
+      cv::Mat n(img->size(), CV_16S);
+      rng.fill(n, cv::RNG::NORMAL, 0.0, noise_sigma);
+      cv::Mat sum;
+      cv::add(*img, n, sum, cv::noArray(), CV_16S);
+      sum.convertTo(*img, CV_8U);
+    }
+  }
   return f;
 }
 

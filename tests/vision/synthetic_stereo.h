@@ -21,8 +21,9 @@ class SyntheticStereo {
 
   // Left camera pose of frame k of a smooth sideways + turning motion, world <- cam0.
   static Pose T_WC0(int k);
-  // Renders cam0 and cam1 at left pose T_WC0 (frame t_ns).
-  StereoFrame render(const Pose& T_WC0, TimeNs t_ns) const;
+  // Renders cam0 and cam1 at left pose T_WC0 (frame t_ns), plus Gaussian pixel noise of
+  // noise_sigma grey levels (seeded by t_ns, so renders are reproducible).
+  StereoFrame render(const Pose& T_WC0, TimeNs t_ns, double noise_sigma = 0.0) const;
   // Where the plane point seen at pixel px_a of camera a (pose T_WA) appears in camera b
   // (distorted pixel); false when it falls behind b.
   bool transfer(const Eigen::Vector2d& px_a, const CameraIntrinsics& a, const Pose& T_WA,

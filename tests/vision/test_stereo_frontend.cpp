@@ -39,7 +39,9 @@ TEST_CASE("front-end: stereo matches and temporal tracks follow the true geometr
   FrameTracks tr;
   for (int k = 0; k < frames; ++k) {
     const Pose T_WC0 = test::SyntheticStereo::T_WC0(k);
-    fe.process(sc.render(T_WC0, k * kDt), k ? rotation_prior(k) : Eigen::Matrix3d::Identity(), &tr);
+    // 2 grey levels of sensor noise on a texture of ~75 levels of contrast.
+    fe.process(sc.render(T_WC0, k * kDt, 2.0), k ? rotation_prior(k) : Eigen::Matrix3d::Identity(),
+               &tr);
     CHECK(tr.t_ns == k * kDt);
     std::map<std::uint64_t, Eigen::Vector2d> now;
     for (const FeatureObservation& o : tr.observations) {

@@ -58,10 +58,14 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
     else
       pts_b_[i] = pts_a_[i];
   }
+  pred_ = pts_b_;
   cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, pts_a_, pts_b_, status_, err_, win_, p_.klt_levels,
                            criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   // Forward-backward: track the result back to k-1 and require it to land where it started.
-  pts_c_ = pts_a_;
+  // The backward search is seeded by the reversed prediction, not by the answer (which would
+  // let it settle on the start point however wrong the forward match was).
+  pts_c_.resize(n);
+  for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (pts_a_[i] - pred_[i]);
   cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
                            p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
@@ -169,10 +173,12 @@ void StereoFrontend::match_stereo() {
     }
     pts_b_[i] = seed;
   }
+  pred_ = pts_b_;
   cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, cur_.px, pts_b_, status_, err_, win_, p_.klt_levels,
                            criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   if (p_.stereo_fb_check) {
-    pts_c_ = cur_.px;
+    pts_c_.resize(n);  // seeded by the reversed seed offset (see track_temporal)
+    for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
     cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
                              p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   }

@@ -107,7 +107,7 @@ class StereoFrontend {
   std::vector<cv::Mat> prev_pyr_, cur_pyr_, right_pyr_;
   Tracks prev_, cur_;
   // Scratch buffers reused every frame.
-  std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, new_pts_;
+  std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, pred_, new_pts_;
   std::vector<std::uint8_t> status_, status_back_, mask_;
   std::vector<float> err_;
   std::vector<int> order_, src_index_;
