@@ -29,7 +29,14 @@ const test::SyntheticStereo& scene() {
 
 TEST_CASE("front-end: stereo matches and temporal tracks follow the true geometry", "[vision]") {
   const auto& sc = scene();
-  StereoFrontend fe(StereoFrontendParams{}, sc.rig());
+  StereoFrontendParams params;
+  SECTION("defaults") {}
+  SECTION("lean: CLAHE for detection only, no stereo forward-backward check") {
+    params.clahe_for_tracking = false;
+    params.stereo_fb_check = false;
+    params.max_features = 150;
+  }
+  StereoFrontend fe(params, sc.rig());
   const Pose T_C0C1 = sc.T_C0C1();
   std::map<std::uint64_t, Eigen::Vector2d> last_px;  // id -> cam0 pixel in the previous frame
   std::set<std::uint64_t> first_ids, ever_lost;
@@ -79,7 +86,7 @@ TEST_CASE("front-end: stereo matches and temporal tracks follow the true geometr
   INFO("stereo " << n_stereo << " of " << n_obs << ", mean err " << sum_stereo / n_stereo
                  << " px, > 0.5 px: " << n_stereo_bad << "; temporal mean err "
                  << sum_temporal / n_temporal << " px over " << n_temporal);
-  CHECK(n_obs > frames * 120);
+  CHECK(n_obs > frames * 0.7 * params.max_features);
   CHECK(n_stereo > 0.85 * n_obs);
   CHECK(sum_stereo / n_stereo < 0.15);
   CHECK(n_stereo_bad < 0.02 * n_stereo);

@@ -85,7 +85,8 @@ void StereoFrontend::reset() {
   have_prev_ = false;
 }
 
-void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, cv::Mat* grey) {
+void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool clahe,
+                                cv::Mat* grey) {
   const CameraIntrinsics& cam = rig_.cam0();
   const std::string what = path.empty() ? std::string("stereo frame image") : path;
   if (in.empty()) throw InputError(what + ": image is missing or empty");
@@ -100,7 +101,7 @@ void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, cv::
     cv::cvtColor(in, grey_tmp_, in.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
     g = &grey_tmp_;
   }
-  if (p_.use_clahe) clahe_->apply(*g, *grey);
+  if (clahe) clahe_->apply(*g, *grey);
   else g->copyTo(*grey);
 }
 
@@ -126,8 +127,9 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   out->num_detected = out->num_tracked = out->num_rejected = 0;
 
   auto t0 = Clock::now();
-  preprocess(frame.left, frame.left_path, &cur_left_);  // throws before any state changes
-  preprocess(frame.right, frame.right_path, &cur_right_);
+  const bool clahe = p_.use_clahe && p_.clahe_for_tracking;
+  preprocess(frame.left, frame.left_path, clahe, &cur_left_);  // throws before any state changes
+  preprocess(frame.right, frame.right_path, clahe, &cur_right_);
   db_.begin_frame();
   cv::buildOpticalFlowPyramid(cur_left_, cur_pyr_, win_, p_.klt_levels, true);
   cv::buildOpticalFlowPyramid(cur_right_, right_pyr_, win_, p_.klt_levels, p_.stereo_fb_check);

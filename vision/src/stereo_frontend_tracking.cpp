@@ -138,7 +138,12 @@ int StereoFrontend::prune_and_detect() {
 
   if (static_cast<double>(w) >= p_.redetect_ratio * p_.max_features) return 0;
   new_pts_.clear();
-  grid_.detect(cur_left_, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);
+  const cv::Mat* img = &cur_left_;
+  if (p_.use_clahe && !p_.clahe_for_tracking) {  // contrast-normalise for FAST only
+    clahe_->apply(cur_left_, detect_img_);
+    img = &detect_img_;
+  }
+  grid_.detect(*img, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);
   for (const cv::Point2f& q : new_pts_)
     cur_.push(next_id_++, q, undistort(cam, q), 1, false, q, kNaN);
   return static_cast<int>(new_pts_.size());

@@ -11,6 +11,9 @@ struct StereoFrontendParams {
   double clahe_clip_limit = 2.0;
   int clahe_tiles_x = 8;
   int clahe_tiles_y = 6;
+  // true: KLT runs on the CLAHE images too; false: CLAHE only for corner detection (left image,
+  // frames that detect), KLT on the raw grey images: about half the front-end's time.
+  bool clahe_for_tracking = true;
 
   // Grid-bucketed FAST detection: at most ceil(max_features / cells) features per cell.
   int grid_cols = 8;
@@ -53,6 +56,7 @@ struct StereoFrontendParams {
     v("clahe_clip_limit", clahe_clip_limit, "CLAHE clip limit");
     v("clahe_tiles_x", clahe_tiles_x, "CLAHE tiles across");
     v("clahe_tiles_y", clahe_tiles_y, "CLAHE tiles down");
+    v("clahe_for_tracking", clahe_for_tracking, "track on the CLAHE images (false: detect only)");
     v("grid_cols", grid_cols, "detection grid columns");
     v("grid_rows", grid_rows, "detection grid rows");
     v("max_features", max_features, "features tracked at most");

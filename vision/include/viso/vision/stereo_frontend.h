@@ -62,7 +62,7 @@ class StereoFrontend {
   const FrontendTimings& last_timings() const { return timings_; }
   const StereoRig& rig() const { return rig_; }
   const StereoFrontendParams& params() const { return p_; }
-  // The contrast-normalised left image of the last frame (for plots and map colouring).
+  // The left image KLT ran on in the last frame (contrast-normalised when clahe_for_tracking).
   const cv::Mat& last_left_grey() const { return prev_left_; }
 
  private:
@@ -82,7 +82,7 @@ class StereoFrontend {
     size_t size() const { return id.size(); }
   };
 
-  void preprocess(const cv::Mat& in, const std::string& path, cv::Mat* grey);
+  void preprocess(const cv::Mat& in, const std::string& path, bool clahe, cv::Mat* grey);
   void track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out);
   int prune_and_detect();  // returns the number of new features
   void match_stereo();
@@ -103,7 +103,7 @@ class StereoFrontend {
   std::vector<std::uint64_t> pending_lost_;  // ended by reset(), reported by the next frame
   FrontendTimings timings_;
 
-  cv::Mat grey_tmp_, prev_left_, cur_left_, cur_right_;
+  cv::Mat grey_tmp_, prev_left_, cur_left_, cur_right_, detect_img_;
   std::vector<cv::Mat> prev_pyr_, cur_pyr_, right_pyr_;
   Tracks prev_, cur_;
   // Scratch buffers reused every frame.
