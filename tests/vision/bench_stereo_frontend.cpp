@@ -94,7 +94,8 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
   run("lean (stereo_fb_check: false, max_features: 150)", lean);
   StereoFrontendParams lean_detect = lean;
   lean_detect.clahe_for_tracking = false;
-  run("lean, CLAHE for detection only (clahe_for_tracking: false)", lean_detect);
+  lean_detect.redetect_ratio = 0.8;
+  run("lean, CLAHE for detection only (clahe_for_tracking: false, redetect_ratio: 0.8)", lean_detect);
   StereoFrontendParams no_clahe = lean;
   no_clahe.use_clahe = false;
   run("lean without CLAHE", no_clahe);
