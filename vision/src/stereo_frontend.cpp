@@ -3,6 +3,7 @@
 #include <opencv2/video/tracking.hpp>
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -12,10 +13,31 @@
 namespace viso::vision {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+// Stage timer: CPU time of the calling thread (what one core spends, unaffected by other
+// processes sharing the machine).
+struct Clock {
+  using time_point = double;
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  }
+};
+double ms_since(double t0) { return Clock::now() - t0; }
+
+// Throws InputError naming the first unusable tunable (before any member is built from it).
+const StereoFrontendParams& validated(const StereoFrontendParams& params) {
+  if (params.klt_window_px < 5 || params.klt_levels < 0 || params.klt_iterations < 1)
+    throw InputError("stereo front-end: klt_window_px >= 5, klt_levels >= 0, klt_iterations >= 1");
+  if (params.clahe_tiles_x < 1 || params.clahe_tiles_y < 1 || params.clahe_clip_limit <= 0)
+    throw InputError("stereo front-end: CLAHE tiles and clip limit must be positive");
+  if (params.grid_cols < 1 || params.grid_rows < 1 || params.max_features < 1)
+    throw InputError("stereo front-end: grid_cols, grid_rows and max_features must be >= 1");
+  if (!(params.ransac_confidence > 0 && params.ransac_confidence < 1))
+    throw InputError("stereo front-end: ransac_confidence must be in (0, 1)");
+  return params;
 }
+
 }  // namespace
 
 void StereoFrontend::Tracks::clear() {
@@ -45,19 +67,16 @@ StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const RigCali
     : StereoFrontend(params, StereoRig::from_calibration(calib)) {}
 
 StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const StereoRig& rig)
-    : p_(params),
+    : p_(validated(params)),
       rig_(rig),
       grid_(params, rig.cam0().width, rig.cam0().height),
       ransac_(params.rng_seed),
+      clahe_(cv::createCLAHE(params.clahe_clip_limit,
+                             cv::Size(params.clahe_tiles_x, params.clahe_tiles_y))),
       db_(params.max_track_length > 0 ? static_cast<size_t>(params.max_track_length) : 0),
       win_(params.klt_window_px, params.klt_window_px),
       criteria_(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, params.klt_iterations,
                 params.klt_epsilon) {
-  if (params.klt_window_px < 5 || params.klt_levels < 0 || params.klt_iterations < 1)
-    throw InputError("stereo front-end: klt_window_px >= 5, klt_levels >= 0, klt_iterations >= 1");
-  if (params.clahe_tiles_x < 1 || params.clahe_tiles_y < 1 || params.clahe_clip_limit <= 0)
-    throw InputError("stereo front-end: CLAHE tiles and clip limit must be positive");
-  clahe_ = cv::createCLAHE(params.clahe_clip_limit, cv::Size(params.clahe_tiles_x, params.clahe_tiles_y));
 }
 
 void StereoFrontend::reset() {
@@ -66,7 +85,8 @@ void StereoFrontend::reset() {
   have_prev_ = false;
 }
 
-void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, cv::Mat* grey) {
+void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool clahe,
+                                cv::Mat* grey) {
   const CameraIntrinsics& cam = rig_.cam0();
   const std::string what = path.empty() ? std::string("stereo frame image") : path;
   if (in.empty()) throw InputError(what + ": image is missing or empty");
@@ -81,7 +101,7 @@ void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, cv::
     cv::cvtColor(in, grey_tmp_, in.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
     g = &grey_tmp_;
   }
-  if (p_.use_clahe) clahe_->apply(*g, *grey);
+  if (clahe) clahe_->apply(*g, *grey);
   else g->copyTo(*grey);
 }
 
@@ -94,6 +114,7 @@ FrameTracks StereoFrontend::process(const StereoFrame& frame, const Eigen::Matri
 void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_C0prev_C0cur,
                              FrameTracks* out) {
   const auto t_start = Clock::now();
+  const auto wall_start = std::chrono::steady_clock::now();
   if (!R_C0prev_C0cur.allFinite() ||
       (R_C0prev_C0cur.transpose() * R_C0prev_C0cur - Eigen::Matrix3d::Identity()).norm() > 1e-6)
     throw InputError("stereo front-end: the rotation prior is not a rotation matrix");
@@ -106,8 +127,9 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   out->num_detected = out->num_tracked = out->num_rejected = 0;
 
   auto t0 = Clock::now();
-  preprocess(frame.left, frame.left_path, &cur_left_);  // throws before any state changes
-  preprocess(frame.right, frame.right_path, &cur_right_);
+  const bool clahe = p_.use_clahe && p_.clahe_for_tracking;
+  preprocess(frame.left, frame.left_path, clahe, &cur_left_);  // throws before any state changes
+  preprocess(frame.right, frame.right_path, clahe, &cur_right_);
   db_.begin_frame();
   cv::buildOpticalFlowPyramid(cur_left_, cur_pyr_, win_, p_.klt_levels, true);
   cv::buildOpticalFlowPyramid(cur_right_, right_pyr_, win_, p_.klt_levels, p_.stereo_fb_check);
@@ -117,9 +139,7 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   track_temporal(R_C0prev_C0cur, out);  // fills cur_ with the surviving tracks
 
   t0 = Clock::now();
-  const size_t n_tracked = cur_.size();
-  prune_and_detect();
-  out->num_detected = static_cast<int>(cur_.size() - std::min(cur_.size(), n_tracked));
+  out->num_detected = prune_and_detect();
   timings_.detect_ms = ms_since(t0);
 
   t0 = Clock::now();
@@ -156,6 +176,8 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   last_t_ns_ = frame.t_ns;
   last_t_ns_set_ = true;
   timings_.total_ms = ms_since(t_start);
+  timings_.total_wall_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start).count();
 }
 
 }  // namespace viso::vision

@@ -2,6 +2,7 @@
 #include <opencv2/video/tracking.hpp>
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -11,10 +12,17 @@
 namespace viso::vision {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+// Stage timer: CPU time of the calling thread (what one core spends, unaffected by other
+// processes sharing the machine).
+struct Clock {
+  using time_point = double;
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  }
+};
+double ms_since(double t0) { return Clock::now() - t0; }
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool inside(const CameraIntrinsics& cam, const cv::Point2f& px, double border) {
@@ -50,10 +58,14 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
     else
       pts_b_[i] = pts_a_[i];
   }
+  pred_ = pts_b_;
   cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, pts_a_, pts_b_, status_, err_, win_, p_.klt_levels,
                            criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   // Forward-backward: track the result back to k-1 and require it to land where it started.
-  pts_c_ = pts_a_;
+  // The backward search is seeded by the reversed prediction, not by the answer (which would
+  // let it settle on the start point however wrong the forward match was).
+  pts_c_.resize(n);
+  for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (pts_a_[i] - pred_[i]);
   cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
                            p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
@@ -91,7 +103,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   timings_.ransac_ms = ms_since(t1);
 }
 
-void StereoFrontend::prune_and_detect() {
+int StereoFrontend::prune_and_detect() {
   const CameraIntrinsics& cam = rig_.cam0();
   // Thin the tracks to the grid's cap and minimum distance, oldest first (ties: older id).
   order_.resize(cur_.size());
@@ -124,11 +136,17 @@ void StereoFrontend::prune_and_detect() {
   cur_.xy_right.resize(w);
   cur_.depth_m.resize(w);
 
-  if (static_cast<double>(w) >= p_.redetect_ratio * p_.max_features) return;
+  if (static_cast<double>(w) >= p_.redetect_ratio * p_.max_features) return 0;
   new_pts_.clear();
-  grid_.detect(cur_left_, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);
+  const cv::Mat* img = &cur_left_;
+  if (p_.use_clahe && !p_.clahe_for_tracking) {  // contrast-normalise for FAST only
+    clahe_->apply(cur_left_, detect_img_);
+    img = &detect_img_;
+  }
+  grid_.detect(*img, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);
   for (const cv::Point2f& q : new_pts_)
     cur_.push(next_id_++, q, undistort(cam, q), 1, false, q, kNaN);
+  return static_cast<int>(new_pts_.size());
 }
 
 double StereoFrontend::median_depth() {
@@ -160,10 +178,12 @@ void StereoFrontend::match_stereo() {
     }
     pts_b_[i] = seed;
   }
+  pred_ = pts_b_;
   cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, cur_.px, pts_b_, status_, err_, win_, p_.klt_levels,
                            criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   if (p_.stereo_fb_check) {
-    pts_c_ = cur_.px;
+    pts_c_.resize(n);  // seeded by the reversed seed offset (see track_temporal)
+    for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
     cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
                              p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   }

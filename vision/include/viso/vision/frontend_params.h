@@ -11,6 +11,9 @@ struct StereoFrontendParams {
   double clahe_clip_limit = 2.0;
   int clahe_tiles_x = 8;
   int clahe_tiles_y = 6;
+  // true: KLT runs on the CLAHE images too; false: CLAHE only for corner detection (left image,
+  // frames that detect), KLT on the raw grey images: about half the front-end's time.
+  bool clahe_for_tracking = true;
 
   // Grid-bucketed FAST detection: at most ceil(max_features / cells) features per cell.
   int grid_cols = 8;
@@ -23,9 +26,9 @@ struct StereoFrontendParams {
   double redetect_ratio = 0.95;  // detect only when tracks < redetect_ratio * max_features
 
   // Pyramidal KLT, shared pyramids for temporal and stereo tracking.
-  int klt_window_px = 15;
-  int klt_levels = 3;  // pyramid levels above the full image
-  int klt_iterations = 20;
+  int klt_window_px = 13;
+  int klt_levels = 2;  // pyramid levels above the full image (search range ~ window * 2^levels)
+  int klt_iterations = 15;
   double klt_epsilon = 0.03;
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
   bool stereo_fb_check = true;   // also check left->right matches forward-backward
@@ -53,6 +56,7 @@ struct StereoFrontendParams {
     v("clahe_clip_limit", clahe_clip_limit, "CLAHE clip limit");
     v("clahe_tiles_x", clahe_tiles_x, "CLAHE tiles across");
     v("clahe_tiles_y", clahe_tiles_y, "CLAHE tiles down");
+    v("clahe_for_tracking", clahe_for_tracking, "track on the CLAHE images (false: detect only)");
     v("grid_cols", grid_cols, "detection grid columns");
     v("grid_rows", grid_rows, "detection grid rows");
     v("max_features", max_features, "features tracked at most");

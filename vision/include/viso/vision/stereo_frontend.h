@@ -31,7 +31,8 @@
 
 namespace viso::vision {
 
-// Wall-clock time of the last process() call per stage, ms.
+// Time of the last process() call per stage: CPU time of the calling thread, ms (plus the
+// wall-clock total).
 struct FrontendTimings {
   double preprocess_ms = 0;  // grey conversion, CLAHE, pyramids
   double temporal_ms = 0;    // KLT k-1 -> k with forward-backward check
@@ -39,6 +40,7 @@ struct FrontendTimings {
   double detect_ms = 0;      // grid pruning and FAST
   double stereo_ms = 0;      // KLT cam0 -> cam1 with checks
   double total_ms = 0;
+  double total_wall_ms = 0;
 };
 
 class StereoFrontend {
@@ -60,7 +62,7 @@ class StereoFrontend {
   const FrontendTimings& last_timings() const { return timings_; }
   const StereoRig& rig() const { return rig_; }
   const StereoFrontendParams& params() const { return p_; }
-  // The contrast-normalised left image of the last frame (for plots and map colouring).
+  // The left image KLT ran on in the last frame (contrast-normalised when clahe_for_tracking).
   const cv::Mat& last_left_grey() const { return prev_left_; }
 
  private:
@@ -80,9 +82,9 @@ class StereoFrontend {
     size_t size() const { return id.size(); }
   };
 
-  void preprocess(const cv::Mat& in, const std::string& path, cv::Mat* grey);
+  void preprocess(const cv::Mat& in, const std::string& path, bool clahe, cv::Mat* grey);
   void track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out);
-  void prune_and_detect();
+  int prune_and_detect();  // returns the number of new features
   void match_stereo();
   double median_depth();
 
@@ -90,8 +92,8 @@ class StereoFrontend {
   StereoRig rig_;
   GridDetector grid_;
   TwoPointRansac ransac_;
-  FeatureDatabase db_;
   cv::Ptr<cv::CLAHE> clahe_;
+  FeatureDatabase db_;
   cv::Size win_;
   cv::TermCriteria criteria_;
   std::uint64_t next_id_ = 1;
@@ -101,11 +103,11 @@ class StereoFrontend {
   std::vector<std::uint64_t> pending_lost_;  // ended by reset(), reported by the next frame
   FrontendTimings timings_;
 
-  cv::Mat grey_tmp_, prev_left_, cur_left_, cur_right_;
+  cv::Mat grey_tmp_, prev_left_, cur_left_, cur_right_, detect_img_;
   std::vector<cv::Mat> prev_pyr_, cur_pyr_, right_pyr_;
   Tracks prev_, cur_;
   // Scratch buffers reused every frame.
-  std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, new_pts_;
+  std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, pred_, new_pts_;
   std::vector<std::uint8_t> status_, status_back_, mask_;
   std::vector<float> err_;
   std::vector<int> order_, src_index_;
