@@ -46,24 +46,37 @@ SonarScan preprocess_scan(const SonarScan& scan, const PreprocessParams& prm, Pr
     // the 27 cells around a point cover its ball).
     const VoxelGrid grid(pts, prm.isolation_radius_m);
     const float r2 = static_cast<float>(prm.isolation_radius_m * prm.isolation_radius_m);
+    const int need = prm.isolation_min_neighbors;
+    std::vector<char> keep(pts.size(), 0);
+    int nb[27];
+    for (const VoxelGrid::Cell& cell : grid.cells()) {
+      int n_nb = 0, total = 0;  // the 27 cells around this one, looked up once per cell
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            const int c = grid.find(cell.key + Eigen::Vector3i(dx, dy, dz));
+            if (c < 0) continue;
+            nb[n_nb++] = c;
+            total += static_cast<int>(grid.cells()[c].end - grid.cells()[c].begin);
+          }
+      if (total - 1 < need) continue;  // every point of the cell is isolated
+      for (std::uint32_t a = cell.begin; a < cell.end; ++a) {
+        const std::uint32_t i = grid.order()[a];
+        int n = 0;
+        for (int k = 0; k < n_nb && n < need; ++k) {
+          const VoxelGrid::Cell& o = grid.cells()[nb[k]];
+          for (std::uint32_t j = o.begin; j < o.end; ++j) {
+            const std::uint32_t q = grid.order()[j];
+            if (q != i && (pts[q] - pts[i]).squaredNorm() <= r2 && ++n >= need) break;
+          }
+        }
+        keep[i] = n >= need;
+      }
+    }
     out.points_So_m.reserve(pts.size());
     out.intensity.reserve(pts.size());
     for (std::size_t i = 0; i < pts.size(); ++i) {
-      const Eigen::Vector3i k = grid.key_of(pts[i]);
-      int n = 0;
-      for (int dx = -1; dx <= 1 && n < prm.isolation_min_neighbors; ++dx)
-        for (int dy = -1; dy <= 1 && n < prm.isolation_min_neighbors; ++dy)
-          for (int dz = -1; dz <= 1 && n < prm.isolation_min_neighbors; ++dz) {
-            const int c = grid.find(k + Eigen::Vector3i(dx, dy, dz));
-            if (c < 0) continue;
-            const auto& cell = grid.cells()[c];
-            for (std::uint32_t j = cell.begin; j < cell.end; ++j) {
-              const std::uint32_t q = grid.order()[j];
-              if (q != i && (pts[q] - pts[i]).squaredNorm() <= r2 && ++n >= prm.isolation_min_neighbors)
-                break;
-            }
-          }
-      if (n < prm.isolation_min_neighbors) {
+      if (!keep[i]) {
         ++st.isolated;
         continue;
       }

@@ -1,15 +1,15 @@
 #include "viso/sonar/sonar_odometry.h"
 
-#include <chrono>
+#include "stage_clock.h"
+
 #include <algorithm>
 #include <cmath>
 
 namespace viso::sonar {
 namespace {
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
+using detail::thread_cpu_ms;
+double ms_since(double t0) { return thread_cpu_ms() - t0; }
 
 }  // namespace
 
@@ -56,11 +56,11 @@ Pose SonarOdometry::refine(const std::vector<Eigen::Vector3f>& pts, const SonarK
 
 std::optional<Pose> SonarOdometry::process(const SonarScan& scan) {
   step_ = SonarOdometryStep();
-  auto t0 = std::chrono::steady_clock::now();
+  double t0 = thread_cpu_ms();
   const SonarScan clean = preprocess_scan(scan, p_.preprocess);
   step_.preprocess_ms = ms_since(t0);
   step_.points = static_cast<int>(clean.points_So_m.size());
-  t0 = std::chrono::steady_clock::now();
+  t0 = thread_cpu_ms();
   std::vector<SurfaceFeature> feats = extract_surface_features(clean.points_So_m, p_.features);
   step_.features_ms = ms_since(t0);
   step_.features = static_cast<int>(feats.size());
@@ -80,10 +80,10 @@ std::optional<Pose> SonarOdometry::process(const SonarScan& scan) {
   const Pose T_0_pred = T_0_last_ * T_last_prev_;
   const Pose T_KI_prior = kf.T_WSo.inverse() * T_0_pred;
 
-  t0 = std::chrono::steady_clock::now();
+  t0 = thread_cpu_ms();
   const KeyframeMatch m = match_to_keyframe(feats, T_KI_prior, kf, p_.match);
   step_.association_ms = ms_since(t0);
-  t0 = std::chrono::steady_clock::now();
+  t0 = thread_cpu_ms();
   int matches = 0;
   const Pose T_KI = refine(clean.points_So_m, kf, m.ok ? m.T_SoK_SoI : T_KI_prior, &matches);
   step_.registration_ms = ms_since(t0);

@@ -1,2 +1,7 @@
 file(GLOB TEST_SONAR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 viso_add_test(test_sonar SOURCES ${TEST_SONAR_SOURCES} LIBS viso_sonar)
+
+# Timing program (not a test): build/tests/sonar/bench_sonar [repeats]
+add_executable(bench_sonar bench/bench_sonar.cpp)
+target_link_libraries(bench_sonar PRIVATE viso_sonar)
+target_compile_definitions(bench_sonar PRIVATE VISO_SHARED_DATA="${VISO_SHARED_DATA}")

@@ -40,7 +40,7 @@ struct SonarOdometryParams {
   }
 };
 
-// Per-scan timings and counts of the last process() call.
+// Per-scan timings (thread CPU time) and counts of the last process() call.
 struct SonarOdometryStep {
   double preprocess_ms = 0, features_ms = 0, association_ms = 0, registration_ms = 0;
   int points = 0, features = 0, matches = 0;
