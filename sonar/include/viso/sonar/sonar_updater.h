@@ -1,0 +1,86 @@
+#pragma once
+// The sonar updater (its own estimator for the sonar measurement, behind the filter's updater
+// interface, filter/updater.h). Per scan:
+//   preprocess -> surface features (III-C.1) -> clone T_WI at the ping time (group "sonar")
+//   -> for each of the last K keyframes: association with the IMU-propagated prior (III-C.2),
+//      RANSAC (III-C.3) -> point-to-point (or point-to-plane) residuals with Jacobians to both
+//      clones and the online extrinsic T_ISo (III-C.4), chi-square gated -> one EKF update
+//   -> keyframe policy: the scan becomes a keyframe (its clone stays in the window, the oldest
+//      keyframe's clone is marginalised beyond K) or its clone is marginalised.
+#include <memory>
+#include <string>
+
+#include "viso/core/geometry.h"
+#include "viso/core/messages.h"
+#include "viso/filter/filter.h"
+#include "viso/filter/updater.h"
+#include "viso/sonar/keyframe_matcher.h"
+#include "viso/sonar/keyframes.h"
+#include "viso/sonar/preprocess.h"
+#include "viso/sonar/sonar_measurement.h"
+#include "viso/sonar/surface_features.h"
+
+namespace viso::sonar {
+
+struct SonarUpdaterParams {
+  PreprocessParams preprocess;
+  SurfaceFeatureParams features;
+  KeyframeParams keyframes;
+  MatchParams match;
+  bool point_to_plane = false;      // residual variant (point-to-point is the paper's)
+  bool estimate_extrinsic = true;   // T_ISo as an online state block
+  double extrinsic_sigma_rad = 0.02;  // its prior sigma, rotation
+  double extrinsic_sigma_m = 0.03;    // and translation
+  double chi2_probability = 0.95;   // per-correspondence gate
+  double min_sigma_m = 0.01;        // floor of the measurement sigma per axis [m]
+  int max_correspondences = 120;    // per keyframe, evenly subsampled inliers (cost bound)
+  int min_inliers = 15;             // fewer: that keyframe gives no residuals
+  template <class V>
+  void visit(V& v) {
+    v.section("preprocess", preprocess, "scan preprocessing");
+    v.section("features", features, "voxel surface features");
+    v.section("keyframes", keyframes, "sonar keyframes");
+    v.section("match", match, "scan-to-keyframe matching");
+    v("point_to_plane", point_to_plane, "point-to-plane residual instead of point-to-point");
+    v("estimate_extrinsic", estimate_extrinsic, "estimate T_ISo online");
+    v("extrinsic_sigma_rad", extrinsic_sigma_rad, "prior sigma of the T_ISo rotation [rad]");
+    v("extrinsic_sigma_m", extrinsic_sigma_m, "prior sigma of the T_ISo translation [m]");
+    v("chi2_probability", chi2_probability, "per-correspondence chi-square gate");
+    v("min_sigma_m", min_sigma_m, "floor of the measurement sigma [m]");
+    v("max_correspondences", max_correspondences, "residuals per keyframe at most");
+    v("min_inliers", min_inliers, "inliers needed from a keyframe");
+  }
+};
+
+// Timings (thread CPU ms) and counts of the last process() call.
+struct SonarUpdateStep {
+  double features_ms = 0, association_ms = 0, update_ms = 0;
+  int points = 0, features = 0, keyframes_matched = 0, inliers = 0, rows = 0, gated_out = 0;
+  bool new_keyframe = false;
+  filter::UpdateResult result;
+};
+
+class SonarUpdater : public filter::UpdaterFor<SonarScan> {
+ public:
+  // T_ISo: the sonar extrinsic (IMU <- sonar), from the config or the calibration.
+  explicit SonarUpdater(const Pose& T_ISo, SonarUpdaterParams params = {});
+
+  std::string name() const override { return "sonar"; }
+  void attach(filter::Filter& filter) override;  // adds the T_ISo block when estimated
+  filter::UpdateResult process(filter::Filter& filter, const SonarScan& scan) override;
+
+  Pose T_ISo() const;  // current estimate
+  const filter::PoseBlock* extrinsic_block() const { return ext_; }
+  const SonarUpdateStep& last_step() const { return step_; }
+  const SonarKeyframes& keyframes() const { return keyframes_; }
+  static constexpr const char* kGroup = "sonar";
+
+ private:
+  SonarUpdaterParams p_;
+  Pose T_ISo_fixed_;
+  filter::PoseBlock* ext_ = nullptr;
+  SonarKeyframes keyframes_;
+  SonarUpdateStep step_;
+};
+
+}  // namespace viso::sonar

@@ -1,0 +1,112 @@
+#include "viso/sonar/sonar_updater.h"
+
+#include <algorithm>
+
+#include "stage_clock.h"
+
+namespace viso::sonar {
+
+using detail::thread_cpu_ms;
+
+SonarUpdater::SonarUpdater(const Pose& T_ISo, SonarUpdaterParams params)
+    : p_(params), T_ISo_fixed_(T_ISo), keyframes_(params.keyframes) {}
+
+Pose SonarUpdater::T_ISo() const { return ext_ ? ext_->value : T_ISo_fixed_; }
+
+void SonarUpdater::attach(filter::Filter& f) {
+  if (!p_.estimate_extrinsic || ext_) return;
+  Eigen::Matrix<double, 6, 6> P = Eigen::Matrix<double, 6, 6>::Zero();
+  P.diagonal() << Vec3::Constant(p_.extrinsic_sigma_rad * p_.extrinsic_sigma_rad),
+      Vec3::Constant(p_.extrinsic_sigma_m * p_.extrinsic_sigma_m);
+  ext_ = f.add_block(std::make_unique<filter::PoseBlock>("T_ISo", T_ISo_fixed_), P);
+}
+
+filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& scan) {
+  step_ = SonarUpdateStep();
+  ++stats_.measurements;
+  double t0 = thread_cpu_ms();
+  const SonarScan clean = preprocess_scan(scan, p_.preprocess);
+  std::vector<SurfaceFeature> feats = extract_surface_features(clean.points_So_m, p_.features);
+  step_.features_ms = thread_cpu_ms() - t0;
+  step_.points = static_cast<int>(clean.points_So_m.size());
+  step_.features = static_cast<int>(feats.size());
+  if (static_cast<int>(feats.size()) < p_.min_inliers) {
+    ++stats_.failed;
+    return {};
+  }
+  filter::CloneBlock* clone = f.augment_clone(scan.t_ns, kGroup);
+  if (!clone) {  // IMU does not cover the ping, or a duplicate stamp
+    ++stats_.failed;
+    return {};
+  }
+
+  // Keyframes whose clone the filter no longer holds are dropped.
+  std::vector<std::uint64_t> gone;
+  for (const auto& kf : keyframes_.all())
+    if (!f.clone_at(kGroup, static_cast<TimeNs>(kf.clone_id))) gone.push_back(kf.clone_id);
+  for (auto id : gone) keyframes_.remove_clone(id);
+
+  t0 = thread_cpu_ms();
+  const Pose T_ISo_now = T_ISo();
+  const Pose T_WSo_i = clone->value * T_ISo_now;  // IMU-propagated prior of this scan
+  std::vector<SonarPairObservation> pairs;
+  int inliers_newest = 0;
+  for (const auto& kf : keyframes_.all()) {
+    const filter::CloneBlock* ck = f.clone_at(kGroup, static_cast<TimeNs>(kf.clone_id));
+    const Pose T_WSo_k = ck->value * T_ISo_now;
+    const KeyframeMatch m = match_to_keyframe(feats, T_WSo_k.inverse() * T_WSo_i, kf, p_.match);
+    if (!m.ok || static_cast<int>(m.inliers.size()) < p_.min_inliers) continue;
+    if (&kf == keyframes_.newest()) inliers_newest = static_cast<int>(m.inliers.size());
+    SonarPairObservation obs;
+    obs.clone_k = ck;
+    obs.features_k = &kf.features;
+    // Evenly subsample the inliers to bound the update cost.
+    const std::size_t n = m.inliers.size(), keep = std::min<std::size_t>(n, p_.max_correspondences);
+    for (std::size_t j = 0; j < keep; ++j) obs.corrs.push_back(m.inliers[j * n / keep]);
+    step_.inliers += static_cast<int>(m.inliers.size());
+    pairs.push_back(std::move(obs));
+  }
+  step_.keyframes_matched = static_cast<int>(pairs.size());
+  step_.association_ms = thread_cpu_ms() - t0;
+
+  t0 = thread_cpu_ms();
+  if (!pairs.empty()) {
+    SonarSystemOptions opt;
+    opt.point_to_plane = p_.point_to_plane;
+    opt.chi2_probability = p_.chi2_probability;
+    opt.min_sigma_m = p_.min_sigma_m;
+    SonarSystemStats ss;
+    filter::LinearSystem ls =
+        build_sonar_system(f.state(), *clone, feats, pairs, ext_, T_ISo_fixed_, opt, &ss);
+    step_.gated_out = ss.gated_out;
+    stats_.gated_out += ss.gated_out;
+    if (ls.rows() > 0) {
+      filter::compress(ls);  // whitened: QR keeps the update identical
+      step_.rows = ls.rows();
+      step_.result = f.update(ls);
+      if (step_.result.applied) {
+        ++stats_.updates;
+        stats_.rows += ls.rows();
+      }
+    }
+  }
+
+  // Keyframe policy with the updated pose; the clone either stays (keyframe) or goes.
+  const Pose T_WSo_upd = clone->value * T_ISo();
+  for (const auto& kf : keyframes_.all())
+    keyframes_.set_pose(kf.clone_id, f.clone_at(kGroup, static_cast<TimeNs>(kf.clone_id))->value * T_ISo());
+  const double overlap = keyframes_.empty() ? 0.0 : static_cast<double>(inliers_newest) / feats.size();
+  if (keyframes_.needs_keyframe(T_WSo_upd, overlap)) {
+    const auto dropped = keyframes_.add(static_cast<std::uint64_t>(scan.t_ns), scan.t_ns, T_WSo_upd,
+                                        std::move(feats));
+    step_.new_keyframe = true;
+    if (dropped)
+      if (const filter::CloneBlock* old = f.clone_at(kGroup, static_cast<TimeNs>(*dropped))) f.marginalize(old);
+  } else {
+    f.marginalize(clone);
+  }
+  step_.update_ms = thread_cpu_ms() - t0;
+  return step_.result;
+}
+
+}  // namespace viso::sonar

@@ -1,0 +1,194 @@
+// The sonar updater: its linear system's Jacobians against numerical differentiation through the
+// filter's own boxplus, and a simulated sonar + IMU run (SIO) against ground truth.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "sonar_sim.h"
+#include "viso/filter/filter.h"
+#include "viso/filter/state.h"
+#include "viso/sonar/sonar_residual.h"
+#include "viso/sonar/sonar_updater.h"
+
+using namespace viso;
+using namespace viso::sonar;
+using namespace viso::sonar::testing;
+
+namespace {
+
+// The sonar extrinsic of the simulations: 30 cm ahead, 20 cm below the IMU, looking 20 deg down.
+Pose sim_T_ISo() { return sonar_pose(Vec3(0.3, 0.0, -0.2), 0.0, 0.35); }
+
+// Ground truth of the body: forward 0.25 m/s with sway and heave, yaw rate 0.1 rad/s.
+struct Truth {
+  Pose T_WI(double t) const {
+    return Pose(Eigen::AngleAxisd(0.1 * t - 0.3, Vec3::UnitZ()).toRotationMatrix(),
+                Vec3(0.25 * t, 0.4 * std::sin(0.5 * t), 0.05 * std::sin(t)));
+  }
+  Vec3 v_W(double t) const { return Vec3(0.25, 0.2 * std::cos(0.5 * t), 0.05 * std::cos(t)); }
+  Vec3 a_W(double t) const { return Vec3(0.0, -0.1 * std::sin(0.5 * t), -0.05 * std::sin(t)); }
+  Vec3 w_I() const { return Vec3(0, 0, 0.1); }
+};
+
+}  // namespace
+
+TEST_CASE("sonar linear system: Jacobians vs numerical through the filter's boxplus", "[sonar][updater]") {
+  filter::ImuState x0;
+  filter::State st(x0, Eigen::Matrix<double, 15, 15>::Identity() * 1e-2);
+  const Pose T_WIk(so3_exp(Vec3(0.1, -0.2, 0.7)), Vec3(1.0, -0.5, 0.3));
+  const Pose T_WIi(so3_exp(Vec3(0.12, -0.18, 0.75)), Vec3(1.2, -0.4, 0.32));
+  const Pose T_ISo = sim_T_ISo();
+  auto* ck = st.add_block(std::make_unique<filter::CloneBlock>("sonar_1", T_WIk, 1, 1, "sonar"),
+                          Eigen::MatrixXd::Identity(6, 6) * 1e-3);
+  auto* ci = st.add_block(std::make_unique<filter::CloneBlock>("sonar_2", T_WIi, 2, 2, "sonar"),
+                          Eigen::MatrixXd::Identity(6, 6) * 1e-3);
+  auto* ext = st.add_block(std::make_unique<filter::PoseBlock>("T_ISo", T_ISo),
+                           Eigen::MatrixXd::Identity(6, 6) * 1e-4);
+  std::vector<SurfaceFeature> fk(3), fi(3);
+  for (int j = 0; j < 3; ++j) {
+    fk[j].p_So = Vec3(4.0 + j, 0.3 * j - 0.5, 0.8 - 0.2 * j);
+    fk[j].n_So = Vec3(-1.0, 0.2 * j, -0.3).normalized();
+    fk[j].cov_So = Vec3(0.004, 0.003, 0.0002 * (j + 1)).asDiagonal();
+    fi[j] = fk[j];
+    fi[j].p_So += Vec3(-0.2, 0.05 * j, 0.1);
+  }
+  SonarPairObservation obs;
+  obs.clone_k = ck;
+  obs.features_k = &fk;
+  obs.corrs = {{0, 0, 0}, {1, 1, 0}, {2, 2, 0}};
+  for (bool plane : {false, true}) {
+    SonarSystemOptions opt;
+    opt.point_to_plane = plane;
+    opt.chi2_probability = 0.0;  // no gate: every row is checked
+    SonarSystemStats ss;
+    const filter::LinearSystem ls = build_sonar_system(st, *ci, fi, {obs}, ext, Pose(), opt, &ss);
+    const int dim = plane ? 1 : 3;
+    REQUIRE(ls.rows() == 3 * dim);
+    REQUIRE(ls.H.cols() == 18);
+    REQUIRE(ls.blocks.size() == 3);
+    // Unwhitened model h(x) per correspondence, evaluated on the blocks' values.
+    auto h = [&](int j) -> Eigen::VectorXd {
+      if (plane) {
+        Eigen::VectorXd v(1);
+        v(0) = point_to_plane_residual(ck->value, ci->value, ext->value, fk[j], fi[j]).e;
+        return v;
+      }
+      return point_to_point_residual(ck->value, ci->value, ext->value, fk[j], fi[j]).E;
+    };
+    for (int j = 0; j < 3; ++j) {
+      // Whitening factor L of R = cov + floor^2 I at the linearisation point.
+      Eigen::MatrixXd R(dim, dim);
+      if (plane) R(0, 0) = point_to_plane_residual(ck->value, ci->value, ext->value, fk[j], fi[j]).var;
+      else R = point_to_point_residual(ck->value, ci->value, ext->value, fk[j], fi[j]).cov;
+      R += opt.min_sigma_m * opt.min_sigma_m * Eigen::MatrixXd::Identity(dim, dim);
+      const Eigen::MatrixXd L = R.llt().matrixL();
+      const Eigen::MatrixXd H_model = L * ls.H.middleRows(j * dim, dim);  // dh/dx
+      CHECK((L * ls.r.segment(j * dim, dim) + h(j)).norm() < 1e-12);  // r = -h, whitened
+      Eigen::MatrixXd H_num(dim, 18);
+      const double eps = 1e-6;
+      int col = 0;
+      for (filter::PoseBlock* b : {static_cast<filter::PoseBlock*>(ck), static_cast<filter::PoseBlock*>(ci), ext}) {
+        for (int c = 0; c < 6; ++c, ++col) {
+          const Pose keep = b->value;
+          Eigen::VectorXd d = Eigen::VectorXd::Zero(6);
+          d(c) = eps;
+          b->boxplus(d);
+          const Eigen::VectorXd hp = h(j);
+          b->value = keep;
+          d(c) = -eps;
+          b->boxplus(d);
+          const Eigen::VectorXd hm = h(j);
+          b->value = keep;
+          H_num.col(col) = (hp - hm) / (2 * eps);
+        }
+      }
+      INFO((plane ? "plane" : "point") << " corr " << j << "\n" << H_model << "\n vs \n" << H_num);
+      CHECK((H_model - H_num).norm() < 1e-6 * (1.0 + H_num.norm()));
+    }
+  }
+}
+
+TEST_CASE("SIO: sonar updates bound the IMU drift on a simulated tank run", "[sonar][updater]") {
+  const Truth tr;
+  const Scene sc = tank_scene();
+  const Vec3 g_W(0, 0, -9.81);
+  ImuNoise noise;  // EuRoC-like densities (calibration.h defaults)
+  const double rate = 200.0, dt = 1.0 / rate, T = 10.0;
+  const Vec3 bg(0.002, -0.003, 0.001), ba(0.03, -0.02, 0.04);  // true biases (unknown to the filter)
+  std::mt19937 rng(21);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  auto gauss3 = [&](double s) { return Vec3(nd(rng), nd(rng), nd(rng)) * s; };
+
+  auto run = [&](bool with_sonar, const SonarUpdaterParams& up, double* err_end_m,
+                 double* err_rot_deg, SonarUpdater** out_upd, filter::Filter** out_f) {
+    filter::FilterParams fp;
+    fp.zupt.enabled = false;
+    auto* f = new filter::Filter(fp, noise);
+    auto* upd = new SonarUpdater(sim_T_ISo(), up);
+    filter::ImuState x;
+    x.R_WI = tr.T_WI(0).R;
+    x.p_IinW = tr.T_WI(0).p;
+    x.v_IinW = tr.v_W(0);
+    Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Zero();
+    P.diagonal() << Vec3::Constant(1e-6), Vec3::Constant(1e-6), Vec3::Constant(1e-4),
+        Vec3::Constant(1e-5), Vec3::Constant(4e-3);
+    std::mt19937 rng_son(22);
+    const int n = static_cast<int>(T * rate);
+    bool init = false;
+    for (int k = 0; k <= n; ++k) {
+      const double t = k * dt;
+      const TimeNs t_ns = static_cast<TimeNs>(std::llround(t * 1e9));
+      ImuSample s;
+      s.t_ns = t_ns;
+      const Pose Twi = tr.T_WI(t);
+      s.gyro_radps = tr.w_I() + bg + gauss3(noise.gyroscope_noise_density * std::sqrt(rate));
+      s.accel_mps2 = Twi.R.transpose() * (tr.a_W(t) - g_W) + ba +
+                     gauss3(noise.accelerometer_noise_density * std::sqrt(rate));
+      f->feed_imu(s);
+      if (!init) {
+        f->initialize(t_ns, x, P);
+        upd->attach(*f);
+        init = true;
+      }
+      if (!with_sonar && k % 40 == 0) f->propagate_to(t_ns);  // the buffer keeps only 5 s
+      if (with_sonar && k > 0 && k % 40 == 0) {  // 5 Hz
+        SonarScan scan = simulate_scan(sc, Twi * sim_T_ISo(), &rng_son, 0.01);
+        scan.t_ns = t_ns;
+        upd->process(*f, scan);
+      }
+    }
+    f->propagate_to(static_cast<TimeNs>(std::llround(T * 1e9)));
+    const Pose est = f->state().imu().value.T_WI();
+    *err_end_m = (est.p - tr.T_WI(T).p).norm();
+    *err_rot_deg = rotation_angle_between(est.R, tr.T_WI(T).R) * 180 / M_PI;
+    *out_upd = upd;
+    *out_f = f;
+  };
+
+  double e_imu, r_imu, e_sio, r_sio, e_pl, r_pl;
+  SonarUpdater *u0, *u1, *u2;
+  filter::Filter *f0, *f1, *f2;
+  SonarUpdaterParams up;
+  run(false, up, &e_imu, &r_imu, &u0, &f0);
+  run(true, up, &e_sio, &r_sio, &u1, &f1);
+  up.point_to_plane = true;
+  run(true, up, &e_pl, &r_pl, &u2, &f2);
+  std::unique_ptr<SonarUpdater> g0(u0), g1(u1), g2(u2);
+  std::unique_ptr<filter::Filter> h0(f0), h1(f1), h2(f2);
+  const double path = 2.9;  // about 10 s at ~0.29 m/s
+  INFO("IMU only: " << e_imu << " m, " << r_imu << " deg; SIO: " << e_sio << " m, " << r_sio
+                    << " deg; point-to-plane: " << e_pl << " m, " << r_pl
+                    << " deg; updates " << u1->stats().updates << "/" << u1->stats().measurements
+                    << ", gated " << u1->stats().gated_out << ", keyframes " << u1->keyframes().all().size());
+  CHECK(u1->stats().updates >= 40);
+  CHECK(e_imu > 1.0);  // the unknown accelerometer bias alone drifts 0.5 * 0.05 * 10^2 m
+  CHECK(e_sio < 0.005 * path);  // SIO within 0.5% of the distance travelled (issue 5 target)
+  CHECK(r_sio < 0.3);
+  CHECK(e_pl < 0.01 * path);    // the point-to-plane option works too
+  CHECK(r_pl < 0.5);
+  CHECK(u2->stats().updates >= 40);
+  // The clone window holds only the keyframes' clones.
+  CHECK(f1->clones(SonarUpdater::kGroup).size() == u1->keyframes().all().size());
+  // The extrinsic stays near its true value (started at the truth, uncertain by 2 cm / 1 deg).
+  CHECK((u1->T_ISo().p - sim_T_ISo().p).norm() < 0.03);
+}
