@@ -155,3 +155,21 @@ inline int nearest_primitive(const Scene& sc, const Eigen::Vector3d& p_W, double
 }
 
 }  // namespace viso::sonar::testing
+
+namespace viso::sonar::testing {
+
+// The sonar extrinsic of the simulations: 30 cm ahead, 20 cm below the IMU, looking 20 deg down.
+inline Pose sim_T_ISo() { return sonar_pose(Vec3(0.3, 0.0, -0.2), 0.0, 0.35); }
+
+// Ground truth of the body (IMU, z up): forward 0.25 m/s with sway and heave, yaw rate 0.1 rad/s.
+struct Truth {
+  Pose T_WI(double t) const {
+    return Pose(Eigen::AngleAxisd(0.1 * t - 0.3, Vec3::UnitZ()).toRotationMatrix(),
+                Vec3(0.25 * t, 0.4 * std::sin(0.5 * t), 0.05 * std::sin(t)));
+  }
+  Vec3 v_W(double t) const { return Vec3(0.25, 0.2 * std::cos(0.5 * t), 0.05 * std::cos(t)); }
+  Vec3 a_W(double t) const { return Vec3(0.0, -0.1 * std::sin(0.5 * t), -0.05 * std::sin(t)); }
+  Vec3 w_I() const { return Vec3(0, 0, 0.1); }
+};
+
+}  // namespace viso::sonar::testing

@@ -14,23 +14,6 @@ using namespace viso;
 using namespace viso::sonar;
 using namespace viso::sonar::testing;
 
-namespace {
-
-// The sonar extrinsic of the simulations: 30 cm ahead, 20 cm below the IMU, looking 20 deg down.
-Pose sim_T_ISo() { return sonar_pose(Vec3(0.3, 0.0, -0.2), 0.0, 0.35); }
-
-// Ground truth of the body: forward 0.25 m/s with sway and heave, yaw rate 0.1 rad/s.
-struct Truth {
-  Pose T_WI(double t) const {
-    return Pose(Eigen::AngleAxisd(0.1 * t - 0.3, Vec3::UnitZ()).toRotationMatrix(),
-                Vec3(0.25 * t, 0.4 * std::sin(0.5 * t), 0.05 * std::sin(t)));
-  }
-  Vec3 v_W(double t) const { return Vec3(0.25, 0.2 * std::cos(0.5 * t), 0.05 * std::cos(t)); }
-  Vec3 a_W(double t) const { return Vec3(0.0, -0.1 * std::sin(0.5 * t), -0.05 * std::sin(t)); }
-  Vec3 w_I() const { return Vec3(0, 0, 0.1); }
-};
-
-}  // namespace
 
 TEST_CASE("sonar linear system: Jacobians vs numerical through the filter's boxplus", "[sonar][updater]") {
   filter::ImuState x0;

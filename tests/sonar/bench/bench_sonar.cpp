@@ -6,7 +6,9 @@
 
 #include "../sonar_sim.h"
 #include "viso/sonar/sonar_benchmark.h"
+#include "viso/filter/filter.h"
 #include "viso/sonar/sonar_file.h"
+#include "viso/sonar/sonar_updater.h"
 
 using namespace viso;
 using namespace viso::sonar;
@@ -46,5 +48,57 @@ int main(int argc, char** argv) {
     sim.push_back(std::move(s));
   }
   print("simulated tank", benchmark_sonar_odometry(sim, SonarOdometryParams{}, std::max(1, repeats / 5)));
+
+  // The sonar updater in a simulated SIO run (noise-free IMU at 200 Hz, sonar at 5 Hz, 20 s).
+  for (bool plane : {false, true}) {
+    const testing::Truth tr;
+    filter::FilterParams fp;
+    fp.zupt.enabled = false;
+    filter::Filter f(fp, ImuNoise{});
+    SonarUpdaterParams up;
+    up.point_to_plane = plane;
+    SonarUpdater upd(testing::sim_T_ISo(), up);
+    filter::ImuState x;
+    x.R_WI = tr.T_WI(0).R;
+    x.p_IinW = tr.T_WI(0).p;
+    x.v_IinW = tr.v_W(0);
+    Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Identity() * 1e-6;
+    std::vector<double> feat, assoc, update, total;
+    double rows = 0, inl = 0;
+    for (int k = 0; k <= 4000; ++k) {
+      const double t = k / 200.0;
+      const TimeNs t_ns = static_cast<TimeNs>(std::llround(t * 1e9));
+      ImuSample s;
+      s.t_ns = t_ns;
+      s.gyro_radps = tr.w_I();
+      s.accel_mps2 = tr.T_WI(t).R.transpose() * (tr.a_W(t) - Vec3(0, 0, -9.81));
+      f.feed_imu(s);
+      if (k == 0) {
+        f.initialize(t_ns, x, P);
+        upd.attach(f);
+      }
+      if (k > 0 && k % 40 == 0) {
+        SonarScan scan = testing::simulate_scan(sc, tr.T_WI(t) * testing::sim_T_ISo(), &rng, 0.01);
+        scan.t_ns = t_ns;
+        upd.process(f, scan);
+        const SonarUpdateStep& st = upd.last_step();
+        feat.push_back(st.features_ms);
+        assoc.push_back(st.association_ms);
+        update.push_back(st.update_ms);
+        total.push_back(st.features_ms + st.association_ms + st.update_ms);
+        rows += st.rows;
+        inl += st.inliers;
+      }
+    }
+    const double err = (f.state().imu().value.p_IinW - tr.T_WI(20.0).p).norm();
+    std::printf("sonar updater, simulated SIO (%s): %d scans, %lld updates, %.0f inliers, %.0f rows "
+                "per scan, end error %.4f m\n",
+                plane ? "point-to-plane" : "point-to-point", static_cast<int>(total.size()),
+                upd.stats().updates, inl / total.size(), rows / total.size(), err);
+    row("features", summarize_timings(feat));
+    row("association", summarize_timings(assoc));
+    row("update", summarize_timings(update));
+    row("total", summarize_timings(total));
+  }
   return 0;
 }
