@@ -2,6 +2,7 @@
 
 #include "stage_clock.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -16,7 +17,7 @@ double ms_since(double t0) { return thread_cpu_ms() - t0; }
 SonarOdometry::SonarOdometry(SonarOdometryParams params) : p_(params), keyframes_(params.keyframes) {}
 
 Pose SonarOdometry::refine(const std::vector<Eigen::Vector3f>& pts, const SonarKeyframe& kf, Pose T,
-                           int* matches) const {
+                           int* matches, double* rms_m, double* conditioning) const {
   // Raw returns (subsampled) against the keyframe's feature planes: unlike feature-to-feature
   // it carries no voxel discretisation of the current scan, whose bias on curved surfaces
   // (the sagitta of a voxel patch) would otherwise accumulate as drift.
@@ -29,6 +30,7 @@ Pose SonarOdometry::refine(const std::vector<Eigen::Vector3f>& pts, const SonarK
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     int n = 0;
+    double sum_e2 = 0.0;
     for (std::size_t i = 0; i < pts.size(); i += stride) {
       const Vec3 q = T.R * pts[i].cast<double>();
       const Vec3 x = q + T.p;
@@ -41,10 +43,19 @@ Pose SonarOdometry::refine(const std::vector<Eigen::Vector3f>& pts, const SonarK
       const double w = std::abs(e) <= p_.huber_m ? 1.0 : p_.huber_m / std::abs(e);  // Huber IRLS
       A.noalias() += w * J.transpose() * J;
       b.noalias() -= w * J.transpose() * e;
+      sum_e2 += e * e;
       ++n;
     }
     *matches = n;
     if (n < p_.min_matches) return T;
+    *rms_m = std::sqrt(sum_e2 / n);
+    {
+      // Rotation columns scaled by a typical range (5 m) so both parts are in metres.
+      Eigen::Matrix<double, 6, 6> S = Eigen::Matrix<double, 6, 6>::Identity();
+      S.topLeftCorner<3, 3>() *= 1.0 / 5.0;
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(S * A * S);
+      *conditioning = es.eigenvalues()(0) / std::max(1e-300, es.eigenvalues()(5));
+    }
     const Eigen::Matrix<double, 6, 1> dx = A.ldlt().solve(b);
     if (!dx.allFinite()) return T;
     T.R = so3_exp(dx.head<3>()) * T.R;
@@ -85,7 +96,8 @@ std::optional<Pose> SonarOdometry::process(const SonarScan& scan) {
   step_.association_ms = ms_since(t0);
   t0 = thread_cpu_ms();
   int matches = 0;
-  const Pose T_KI = refine(clean.points_So_m, kf, m.ok ? m.T_SoK_SoI : T_KI_prior, &matches);
+  const Pose T_KI = refine(clean.points_So_m, kf, m.ok ? m.T_SoK_SoI : T_KI_prior, &matches,
+                           &step_.rms_m, &step_.conditioning);
   step_.registration_ms = ms_since(t0);
   step_.matches = matches;
   if (matches < p_.min_matches) return std::nullopt;

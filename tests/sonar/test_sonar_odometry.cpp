@@ -57,3 +57,38 @@ TEST_CASE("sonar odometry refuses a scan without structure", "[sonar][odometry]"
   for (int i = 0; i < 3000; ++i) noise.points_So_m.emplace_back(6.0f + u(rng), u(rng), u(rng)), noise.intensity.push_back(50.0f);
   CHECK_FALSE(odo.process(noise).has_value());
 }
+
+#include "viso/sonar/sonar_file.h"
+
+TEST_CASE("sonar odometry on the real hull recording: forward and backward agree", "[sonar][odometry]") {
+  const SonarRecording rec = read_sonar_recording(std::string(VISO_SHARED_DATA) + "/ship_short.sonar");
+  REQUIRE(rec.scans.size() == 6);
+  SonarOdometry fwd, bwd;
+  std::optional<Pose> T_0_5, T_5_0;
+  double worst_cond = 1.0;
+  for (size_t k = 0; k < 6; ++k) {
+    T_0_5 = fwd.process(rec.scans[k]);
+    REQUIRE(T_0_5.has_value());
+    CHECK(fwd.last_step().features > 200);
+    if (k > 0) {
+      CHECK(fwd.last_step().matches > 500);
+      // Returns sit on the keyframe's surface after registration (range noise of a few cm).
+      CHECK(fwd.last_step().rms_m < 0.05);
+      worst_cond = std::min(worst_cond, fwd.last_step().conditioning);
+    }
+  }
+  for (size_t k = 6; k-- > 0;) {
+    T_5_0 = bwd.process(rec.scans[k]);
+    REQUIRE(T_5_0.has_value());
+  }
+  // A slow ROV over one second: small motion; the two directions roughly invert each other.
+  // A hull is nearly one smooth surface, so sliding along it is weakly constrained (the
+  // conditioning says so) and the loop does not close as tightly as in the structured tank.
+  const Pose loop = *T_0_5 * *T_5_0;
+  INFO("forward " << T_0_5->p.transpose() << ", loop " << loop.p.norm() << " m, "
+                  << rotation_angle_between(Mat3::Identity(), loop.R) * 180 / M_PI
+                  << " deg, worst conditioning " << worst_cond);
+  CHECK(T_0_5->p.norm() < 1.0);
+  CHECK(loop.p.norm() < 0.1);
+  CHECK(rotation_angle_between(Mat3::Identity(), loop.R) < 3.0 * M_PI / 180);
+}

@@ -44,6 +44,10 @@ struct SonarOdometryParams {
 struct SonarOdometryStep {
   double preprocess_ms = 0, features_ms = 0, association_ms = 0, registration_ms = 0;
   int points = 0, features = 0, matches = 0;
+  double rms_m = 0.0;  // point-to-plane RMS of the matched returns at the last iteration
+  // Conditioning of the registration: smallest / largest eigenvalue of the (translation-scaled)
+  // normal matrix; near 0 when the scene leaves a direction free (a flat hull, a tunnel).
+  double conditioning = 0.0;
   bool new_keyframe = false;
 };
 
@@ -62,7 +66,7 @@ class SonarOdometry {
  private:
   // Robust point-to-plane GN of T_SoK_SoI: current returns against keyframe feature planes.
   Pose refine(const std::vector<Eigen::Vector3f>& points_So, const SonarKeyframe& kf, Pose T_KI,
-              int* matches) const;
+              int* matches, double* rms_m, double* conditioning) const;
 
   SonarOdometryParams p_;
   SonarKeyframes keyframes_;
