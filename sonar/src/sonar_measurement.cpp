@@ -24,6 +24,8 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
   const Eigen::MatrixXd P = state.marginal_covariance(ls.blocks);
   const Pose T_ISo = ext ? ext->value : T_ISo_fixed;
   const Pose& T_WIi = clone_i.value;
+  const Pose T_ISo_lin = ext && opt.use_fej ? ext->fej : T_ISo;
+  const Pose& T_WIi_lin = opt.use_fej ? clone_i.fej : clone_i.value;
   const int dim = opt.point_to_plane ? 1 : 3;
   const double gate = opt.chi2_probability > 0 ? filter::chi2_quantile(opt.chi2_probability, dim) : 0.0;
   const double floor2 = opt.min_sigma_m * opt.min_sigma_m;
@@ -37,6 +39,7 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
   Eigen::MatrixXd Hc(dim, n_cols);
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const Pose& T_WIk = pairs[p].clone_k->value;
+    const Pose& T_WIk_lin = opt.use_fej ? pairs[p].clone_k->fej : T_WIk;
     const int col_k = 6 * static_cast<int>(p);
     for (const Correspondence& c : pairs[p].corrs) {
       ++st.correspondences;
@@ -46,18 +49,18 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
       Eigen::VectorXd r(dim);
       Eigen::MatrixXd R(dim, dim);
       if (opt.point_to_plane) {
-        const PlaneResidual q = point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+        const PlaneResidual q = point_to_plane_residual(T_WIk_lin, T_WIi_lin, T_ISo_lin, fk, fi);
         Hc.block(0, col_k, 1, 6) = q.d_e_d_Tk;
         Hc.block(0, col_i, 1, 6) = q.d_e_d_Ti;
         if (ext) Hc.block(0, col_e, 1, 6) = q.d_e_d_TISo;
-        r(0) = -q.e;
+        r(0) = opt.use_fej ? -point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e : -q.e;
         R(0, 0) = q.var + floor2;
       } else {
-        const PointResidual q = point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+        const PointResidual q = point_to_point_residual(T_WIk_lin, T_WIi_lin, T_ISo_lin, fk, fi);
         Hc.block(0, col_k, 3, 6) = q.d_E_d_Tk;
         Hc.block(0, col_i, 3, 6) = q.d_E_d_Ti;
         if (ext) Hc.block(0, col_e, 3, 6) = q.d_E_d_TISo;
-        r = -q.E;
+        r = opt.use_fej ? Vec3(-point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi).E) : Vec3(-q.E);
         R = q.cov + floor2 * Eigen::Matrix3d::Identity();
       }
       // Per-correspondence chi-square gate on S = H P H^T + R.

@@ -73,6 +73,7 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
   if (!pairs.empty()) {
     SonarSystemOptions opt;
     opt.point_to_plane = p_.point_to_plane;
+    opt.use_fej = p_.use_fej;
     opt.chi2_probability = p_.chi2_probability;
     opt.min_sigma_m = p_.min_sigma_m;
     SonarSystemStats ss;

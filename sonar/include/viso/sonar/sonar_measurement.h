@@ -22,6 +22,10 @@ struct SonarPairObservation {
 
 struct SonarSystemOptions {
   bool point_to_plane = false;
+  // Jacobians at the blocks' first estimates (fej), residual at their values: the FEJ rule of
+  // the filter (imu_propagator.h), so the sonar rows keep the unobservable global position and
+  // yaw directions of the linearised system.
+  bool use_fej = true;
   double chi2_probability = 0.95;  // per-correspondence gate (<= 0: no gate)
   double min_sigma_m = 0.01;       // floor of the per-axis measurement sigma [m]
 };

@@ -29,6 +29,7 @@ struct SonarUpdaterParams {
   MatchParams match;
   bool point_to_plane = false;      // residual variant (point-to-point is the paper's)
   bool estimate_extrinsic = true;   // T_ISo as an online state block
+  bool use_fej = true;              // Jacobians at first estimates (sonar_measurement.h)
   double extrinsic_sigma_rad = 0.02;  // its prior sigma, rotation
   double extrinsic_sigma_m = 0.03;    // and translation
   double chi2_probability = 0.95;   // per-correspondence gate
@@ -43,6 +44,7 @@ struct SonarUpdaterParams {
     v.section("match", match, "scan-to-keyframe matching");
     v("point_to_plane", point_to_plane, "point-to-plane residual instead of point-to-point");
     v("estimate_extrinsic", estimate_extrinsic, "estimate T_ISo online");
+    v("use_fej", use_fej, "first-estimate Jacobians for the sonar rows");
     v("extrinsic_sigma_rad", extrinsic_sigma_rad, "prior sigma of the T_ISo rotation [rad]");
     v("extrinsic_sigma_m", extrinsic_sigma_m, "prior sigma of the T_ISo translation [m]");
     v("chi2_probability", chi2_probability, "per-correspondence chi-square gate");
