@@ -38,12 +38,37 @@ std::string fmt(double x) {
 struct RefinedCalibrator::Frame {
   Pose T_WC;
   std::vector<Vec3> points_So;  // sonar frame, kd-tree over them (fixed: the landmarks move)
+  std::vector<Vec3> normals_So;  // unit surface normal per point, zero where not planar
   CloudAdaptor adaptor;
   KdTree tree;
-  Frame(const Pose& T, std::vector<Vec3> pts)
+  Frame(const Pose& T, std::vector<Vec3> pts, const RefineParams& p)
       : T_WC(T), points_So(std::move(pts)), adaptor{&points_So},
         tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {
     tree.buildIndex();
+    if (p.point_to_plane) compute_normals(p);
+  }
+  // Local plane fit (PCA of the k nearest sonar points) per point.
+  void compute_normals(const RefineParams& p) {
+    const size_t k = static_cast<size_t>(std::max(3, p.normal_neighbours));
+    normals_So.assign(points_So.size(), Vec3::Zero());
+    std::vector<unsigned int> idx(k);
+    std::vector<double> d2(k);
+    for (size_t i = 0; i < points_So.size(); ++i) {
+      const size_t n = tree.knnSearch(points_So[i].data(), k, idx.data(), d2.data());
+      if (n < 3) continue;
+      Vec3 mean = Vec3::Zero();
+      for (size_t j = 0; j < n; ++j) mean += points_So[idx[j]];
+      mean /= static_cast<double>(n);
+      Mat3 C = Mat3::Zero();
+      for (size_t j = 0; j < n; ++j) {
+        const Vec3 d = points_So[idx[j]] - mean;
+        C += d * d.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Mat3> es(C);
+      const Vec3 ev = es.eigenvalues();  // ascending
+      if (ev(1) <= 0.0 || std::sqrt(std::max(0.0, ev(0)) / ev(1)) > p.max_plane_thickness) continue;
+      normals_So[i] = es.eigenvectors().col(0);
+    }
   }
 };
 
@@ -75,7 +100,7 @@ void RefinedCalibrator::add_frame(const Pose& T_WC, const std::vector<Vec3>& pts
   for (size_t i = 0; i < n; i += stride)
     if (pts[i].allFinite()) kept.push_back(pts[i]);
   if (kept.empty()) return;
-  frames_.push_back(std::make_unique<Frame>(T_WC, std::move(kept)));
+  frames_.push_back(std::make_unique<Frame>(T_WC, std::move(kept), params_));
   while (static_cast<int>(frames_.size()) > std::max(1, params_.max_frames))
     frames_.erase(frames_.begin());
 }
@@ -94,10 +119,11 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
     return res;
   }
   const double huber = params_.huber_m;
+  const bool plane = params_.point_to_plane;
   std::vector<Correspondence> corr;
 
-  // Eq. 5-6: landmarks into each frame's sonar frame, paired with the nearest sonar point when
-  // it lies within `radius`.
+  // Eq. 5-6: landmarks into each frame's sonar frame (q = (T_WCi T_CSo)^-1 p_L), paired with
+  // the nearest sonar point when it lies within `radius`.
   auto associate = [&](const Pose& X, double radius) {
     corr.clear();
     const double r2 = radius * radius;
@@ -108,78 +134,95 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
         const Vec3 q = T_SoW * landmarks_[l];
         unsigned int idx = 0;
         double d2 = 0.0;
-        if (fr.tree.knnSearch(q.data(), 1, &idx, &d2) == 1 && d2 <= r2)
-          corr.push_back({f, static_cast<int>(idx), l});
+        if (fr.tree.knnSearch(q.data(), 1, &idx, &d2) != 1 || d2 > r2) continue;
+        if (plane && fr.normals_So[idx].isZero()) continue;
+        corr.push_back({f, static_cast<int>(idx), l});
       }
     }
   };
-  // Huber-weighted normal equations of r = T_WCi X p_So - p_L (world frame), right
-  // perturbation of X: d r / d rho = R_WC R_X, d r / d phi = -R_WC R_X skew(p_So).
-  auto normal_equations = [&](const Pose& X, Mat6* H, Vec6* g, double* sum_wr2, int* inl) {
-    H->setZero();
-    g->setZero();
-    double cost = 0.0;
-    *sum_wr2 = 0.0;
-    *inl = 0;
-    Eigen::Matrix<double, 3, 6> J;
+  // Residual in the sonar frame, r = p - q (point-to-point, 3 rows) or n^T (p - q) (1 row).
+  // Right perturbation of X moves q to Exp(-phi) (q - rho): d r / d rho = I, d r / d phi = -[q]x
+  // (times n^T for the plane form). Huber weights per pair; per-landmark gradients kept for the
+  // cluster-robust covariance (a landmark's error is shared by every frame that sees it).
+  struct Normal {
+    Mat6 H = Mat6::Zero();
+    Vec6 g = Vec6::Zero();
+    double sum_wr2 = 0.0, cost = 0.0;
+    int rows = 0;
+  };
+  auto normal_equations = [&](const Pose& X, std::vector<Vec6>* per_landmark) {
+    Normal ne;
+    std::vector<Pose> T_SoW(frames_.size());
+    for (size_t f = 0; f < frames_.size(); ++f) T_SoW[f] = (frames_[f]->T_WC * X).inverse();
+    if (per_landmark) per_landmark->assign(landmarks_.size(), Vec6::Zero());
+    Eigen::Matrix<double, 3, 6> J3;
     for (const auto& c : corr) {
       const Frame& fr = *frames_[c.frame];
       const Vec3& p = fr.points_So[c.point];
-      const Mat3 R = fr.T_WC.R * X.R;
-      const Vec3 r = fr.T_WC * (X * p) - landmarks_[c.landmark];
-      const double e = r.norm();
-      const double w = e <= huber ? 1.0 : huber / e;
-      cost += e <= huber ? 0.5 * e * e : huber * (e - 0.5 * huber);
-      if (w == 1.0) ++*inl;
-      J.leftCols<3>() = R;
-      J.rightCols<3>() = -R * skew(p);
-      *H += w * J.transpose() * J;
-      *g += w * J.transpose() * r;
-      *sum_wr2 += w * e * e;
+      const Vec3 q = T_SoW[c.frame] * landmarks_[c.landmark];
+      J3.leftCols<3>().setIdentity();
+      J3.rightCols<3>() = -skew(q);
+      Vec6 Jtr;
+      double e2;
+      if (plane) {
+        const Vec3& n = fr.normals_So[c.point];
+        const double r = n.dot(p - q);
+        const Eigen::Matrix<double, 1, 6> J = n.transpose() * J3;
+        e2 = r * r;
+        const double e = std::abs(r), w = e <= huber ? 1.0 : huber / e;
+        ne.H += w * J.transpose() * J;
+        Jtr = w * J.transpose() * r;
+        ne.rows += 1;
+        ne.cost += e <= huber ? 0.5 * e2 : huber * (e - 0.5 * huber);
+        ne.sum_wr2 += w * e2;
+      } else {
+        const Vec3 r = p - q;
+        e2 = r.squaredNorm();
+        const double e = std::sqrt(e2), w = e <= huber ? 1.0 : huber / e;
+        ne.H += w * J3.transpose() * J3;
+        Jtr = w * J3.transpose() * r;
+        ne.rows += 3;
+        ne.cost += e <= huber ? 0.5 * e2 : huber * (e - 0.5 * huber);
+        ne.sum_wr2 += w * e2;
+      }
+      ne.g += Jtr;
+      if (per_landmark) (*per_landmark)[c.landmark] += Jtr;
     }
-    return cost;
+    return ne;
+  };
+  auto too_few = [&](double radius) {
+    res.reason = "not yet: " + std::to_string(corr.size()) + " landmark-sonar pairs within " +
+                 fmt(radius) + " m (need " + std::to_string(params_.min_correspondences) + ")";
+    res.T_CSo = T_CSo_start;
+    return res;
   };
 
   Pose X = T_CSo_start;
   double radius = params_.radius_start_m;
   associate(X, radius);
+  if (static_cast<int>(corr.size()) < params_.min_correspondences) return too_few(radius);
   {
-    double s = 0.0;
-    for (const auto& c : corr)
-      s += (frames_[c.frame]->T_WC * (X * frames_[c.frame]->points_So[c.point]) -
-            landmarks_[c.landmark]).squaredNorm();
-    res.rmse_start_m = corr.empty() ? 0.0 : std::sqrt(s / corr.size());
+    const Normal n0 = normal_equations(X, nullptr);
+    res.rmse_start_m = std::sqrt(n0.sum_wr2 / std::max(1, n0.rows));
   }
-  Mat6 H;
-  Vec6 g;
-  double sum_wr2 = 0.0;
-  int inliers = 0;
+  Normal ne;
   bool last_radius = false;
   while (true) {
     for (int pass = 0; pass < params_.max_passes; ++pass) {
       associate(X, radius);
       ++res.passes;
-      if (static_cast<int>(corr.size()) < params_.min_correspondences) {
-        res.reason = "not yet: " + std::to_string(corr.size()) + " landmark-sonar pairs within " +
-                     fmt(radius) + " m (need " + std::to_string(params_.min_correspondences) + ")";
-        res.T_CSo = T_CSo_start;
-        return res;
-      }
+      if (static_cast<int>(corr.size()) < params_.min_correspondences) return too_few(radius);
       double step = 0.0;
-      double cost = normal_equations(X, &H, &g, &sum_wr2, &inliers);
+      ne = normal_equations(X, nullptr);
       for (int it = 0; it < params_.gauss_newton_steps; ++it) {
-        Mat6 Hd = H;
-        Hd.diagonal() += 1e-9 * (1.0 + H.diagonal().maxCoeff()) * Vec6::Ones();
-        const Vec6 delta = -Hd.ldlt().solve(g);
+        Mat6 Hd = ne.H;
+        Hd.diagonal() += 1e-9 * (1.0 + ne.H.diagonal().maxCoeff()) * Vec6::Ones();
+        const Vec6 delta = -Hd.ldlt().solve(ne.g);
         if (!delta.allFinite()) break;
         const Pose Xn = retract_right(X, delta);
-        Mat6 Hn;
-        Vec6 gn;
-        double sn = 0.0;
-        int in = 0;
-        const double cn = normal_equations(Xn, &Hn, &gn, &sn, &in);
-        if (cn > cost) break;  // no improvement on these pairs: re-associate
-        X = Xn, H = Hn, g = gn, sum_wr2 = sn, inliers = in, cost = cn;
+        const Normal nn = normal_equations(Xn, nullptr);
+        if (nn.cost > ne.cost) break;  // no improvement on these pairs: re-associate
+        X = Xn, ne = nn;
         step = std::max(step, delta.norm());
         if (delta.norm() < params_.converged_step) break;
       }
@@ -193,9 +236,11 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
     }
   }
 
+  std::vector<Vec6> g_landmark;
+  ne = normal_equations(X, &g_landmark);
   res.correspondences = static_cast<int>(corr.size());
-  res.rmse_final_m = inliers > 0 ? std::sqrt(sum_wr2 / corr.size()) : 0.0;
-  Eigen::SelfAdjointEigenSolver<Mat6> es(H);
+  res.rmse_final_m = std::sqrt(ne.sum_wr2 / std::max(1, ne.rows));
+  Eigen::SelfAdjointEigenSolver<Mat6> es(ne.H);
   // Rotation rows are in metres per radian: a lever of about 1 m makes both comparable.
   res.min_information = es.eigenvalues()(0);
   if (!(res.min_information > params_.min_information)) {
@@ -204,11 +249,21 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
     res.T_CSo = T_CSo_start;
     return res;
   }
-  // Covariance: inverse Gauss-Newton Hessian times the residual variance (3 per pair, 6 DoF).
-  const double dof = std::max(1.0, 3.0 * corr.size() - 6.0);
-  res.covariance = H.inverse() * (sum_wr2 / dof);
+  // Covariance: the larger of the Gauss-Newton one (H^-1 times the residual variance) and the
+  // cluster-robust sandwich H^-1 (sum_l g_l g_l^T) H^-1 over landmarks, which accounts for one
+  // landmark's error entering every frame that sees it.
+  const Mat6 Hinv = ne.H.inverse();
+  const double dof = std::max(1.0, ne.rows - 6.0);
+  const Mat6 cov_gn = Hinv * (ne.sum_wr2 / dof);
+  Mat6 meat = Mat6::Zero();
+  int clusters = 0;
+  for (const Vec6& gl : g_landmark)
+    if (!gl.isZero()) meat += gl * gl.transpose(), ++clusters;
+  const Mat6 cov_sandwich = Hinv * meat * Hinv * (clusters / std::max(1.0, clusters - 6.0));
+  res.covariance = cov_sandwich.trace() > cov_gn.trace() ? cov_sandwich : cov_gn;
   res.T_CSo = X;
-  res.ok = true;
+  res.ok = res.covariance.allFinite();
+  if (!res.ok) res.reason = "degenerate: covariance not finite";
   return res;
 }
 

@@ -63,6 +63,11 @@ struct RefineParams {
   int max_frames = 20;           // frames accumulated (oldest dropped)
   int max_points_per_frame = 4000;  // sonar points kept per frame (uniform stride)
   double min_information = 5.0;     // smallest Hessian eigenvalue accepted (else degenerate)
+  // Residual: the landmark-to-sonar-point difference projected on the local sonar surface normal
+  // (removes the bias of the sonar's beam spacing); false = full 3D point-to-point.
+  bool point_to_plane = true;
+  int normal_neighbours = 10;       // sonar points in the local plane fit
+  double max_plane_thickness = 0.2; // sqrt(smallest / middle eigenvalue) of the fit; above: no normal
 
   template <class V>
   void visit(V& v) {
@@ -77,6 +82,9 @@ struct RefineParams {
     v("max_frames", max_frames, "frames accumulated");
     v("max_points_per_frame", max_points_per_frame, "sonar points kept per frame");
     v("min_information", min_information, "smallest accepted Hessian eigenvalue");
+    v("point_to_plane", point_to_plane, "project residuals on the sonar surface normal");
+    v("normal_neighbours", normal_neighbours, "points in the local normal fit");
+    v("max_plane_thickness", max_plane_thickness, "reject normals of thick neighbourhoods");
   }
 };
 

@@ -1,12 +1,17 @@
 #pragma once
 // Refined sonar-camera calibration (paper Section III-B, Eq. 5-7). Each frame is a sonar scan
 // (points in So) with the camera pose T_WCi at the ping time; the camera's triangulated
-// landmarks p_LinW are the reference. With the current T_CSo, sonar points go to the world
-// (Eq. 5, p_W = T_WCi T_CSo p_So); landmarks within a radius of a sonar point are paired with
-// their nearest sonar point (Eq. 6 selection); a robust (Huber) point-to-point alignment updates
+// landmarks p_LinW are the reference. With the current T_CSo, sonar points and landmarks are
+// brought together (Eq. 5, p_W = T_WCi T_CSo p_So; computed the other way, landmarks into So, so
+// each scan's kd-tree is built once); landmarks within a radius of a sonar point are paired with
+// their nearest sonar point (Eq. 6 selection); a robust (Huber) alignment of the pairs updates
 // T_CSo. For one frame the update is Eq. 7, T_CSo <- T_WCi^-1 T_P2P T_WCi T_CSo; over several
 // frames the same correction is solved for T_CSo directly (one shared extrinsic), with the
 // association radius shrinking pass by pass while the fit improves.
+// Residual: by default the pair's difference is projected on the sonar surface normal (local
+// plane fit), because with a 3D point-to-point residual the sonar's beam spacing (several cm at
+// 4 m) biases the tangential directions; RefineParams::point_to_plane = false gives the paper's
+// plain point-to-point form.
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,8 +34,8 @@ struct RefineResult {
   Mat6 covariance = Mat6::Zero();  // right perturbation of T_CSo (se3_covariance.h)
   int correspondences = 0;         // at the final radius
   int passes = 0;                  // association passes run
-  double rmse_start_m = 0.0;       // point-to-point RMS of the start, at the start radius
-  double rmse_final_m = 0.0;       // RMS of the result, at the final radius (Huber inliers)
+  double rmse_start_m = 0.0;       // RMS residual of the start, at the start radius
+  double rmse_final_m = 0.0;       // RMS residual of the result, at the final radius
   double min_information = 0.0;    // smallest eigenvalue of the final Hessian [1/m^2-ish]
 };
 
