@@ -4,15 +4,12 @@
 
 namespace viso::calib {
 
+CoarseCalibrator::CoarseCalibrator(HandEyeParams params)
+    : params_(params),
+      camera_(sec_to_ns(params.max_interpolation_gap_s), sec_to_ns(10.0)) {}
+
 void CoarseCalibrator::add_camera_pose(TimeNs t_ns, const Pose& T_WC) {
-  if (!camera_.empty() && t_ns <= camera_.back().first) return;  // out of order: ignored
-  camera_.emplace_back(t_ns, T_WC);
-  try_pair_pending();
-  // Keep what a pending sonar pose may still need, plus a short history.
-  const TimeNs keep_from =
-      sonar_pending_.empty() ? t_ns - sec_to_ns(2.0 * params_.max_interpolation_gap_s)
-                             : sonar_pending_.front().first - sec_to_ns(params_.max_interpolation_gap_s);
-  while (camera_.size() > 2 && camera_[1].first < keep_from) camera_.pop_front();
+  if (camera_.add(t_ns, T_WC)) try_pair_pending();
 }
 
 void CoarseCalibrator::add_sonar_pose(TimeNs t_ns, const Pose& T_So0So) {
@@ -21,25 +18,13 @@ void CoarseCalibrator::add_sonar_pose(TimeNs t_ns, const Pose& T_So0So) {
   try_pair_pending();
 }
 
+// Sonar poses wait until a camera pose at or after their time exists, then pair with the
+// interpolated camera pose (or are dropped when the camera track has a gap there).
 void CoarseCalibrator::try_pair_pending() {
-  const TimeNs max_gap = sec_to_ns(params_.max_interpolation_gap_s);
-  while (!sonar_pending_.empty()) {
+  while (!sonar_pending_.empty() && camera_.newest_ns() >= sonar_pending_.front().first) {
     const auto [t, T_So0So] = sonar_pending_.front();
-    if (camera_.empty() || camera_.back().first < t) return;  // wait for a later camera pose
     sonar_pending_.pop_front();
-    if (camera_.front().first > t) continue;  // older than every camera pose: cannot pair
-    size_t k = 0;
-    while (camera_[k].first < t) ++k;  // first camera pose at or after t (exists, see above)
-    if (camera_[k].first == t) {
-      add_pair(t, camera_[k].second, T_So0So);
-      continue;
-    }
-    const auto& a = camera_[k - 1];
-    const auto& b = camera_[k];
-    if (b.first - a.first > max_gap) continue;  // camera track lost around t
-    const double s =
-        static_cast<double>(t - a.first) / static_cast<double>(b.first - a.first);
-    add_pair(t, interpolate(a.second, b.second, s), T_So0So);
+    if (const auto T_WC = camera_.at(t)) add_pair(t, *T_WC, T_So0So);
   }
 }
 

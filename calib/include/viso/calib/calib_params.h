@@ -88,14 +88,42 @@ struct RefineParams {
   }
 };
 
+// Staging of the start-up calibration (sonar_camera_calibration.h) and the hand-over.
+struct SessionParams {
+  int coarse_solve_every = 4;             // new relative motions between coarse attempts
+  double refined_frame_interval_s = 0.4;  // at most one sonar scan per interval is kept
+  int refined_min_frames = 8;             // scans before the first refined solve
+  int refined_solve_every = 4;            // new scans between refined solves
+  double converged_rotation_deg = 0.05;   // successive refined results closer than this ...
+  double converged_translation_m = 0.002; // ... end the refined stage
+  int refined_max_solves = 12;            // the stage ends after this many solves regardless
+  double prior_min_sigma_rotation_deg = 0.1;   // floor added to the hand-over covariance
+  double prior_min_sigma_translation_m = 0.003;
+
+  template <class V>
+  void visit(V& v) {
+    v("coarse_solve_every", coarse_solve_every, "motions between coarse attempts");
+    v("refined_frame_interval_s", refined_frame_interval_s, "min time between kept scans [s]");
+    v("refined_min_frames", refined_min_frames, "scans before the first refined solve");
+    v("refined_solve_every", refined_solve_every, "new scans between refined solves");
+    v("converged_rotation_deg", converged_rotation_deg, "refined convergence (rotation)");
+    v("converged_translation_m", converged_translation_m, "refined convergence (translation)");
+    v("refined_max_solves", refined_max_solves, "refined solves before the stage ends");
+    v("prior_min_sigma_rotation_deg", prior_min_sigma_rotation_deg, "hand-over floor [deg]");
+    v("prior_min_sigma_translation_m", prior_min_sigma_translation_m, "hand-over floor [m]");
+  }
+};
+
 struct CalibParams {
   HandEyeParams coarse;
   RefineParams refined;
+  SessionParams session;
 
   template <class V>
   void visit(V& v) {
     v.section("coarse", coarse, "hand-eye stage");
     v.section("refined", refined, "landmark registration stage");
+    v.section("session", session, "staging and hand-over to the filter");
   }
 };
 

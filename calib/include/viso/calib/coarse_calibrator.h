@@ -9,13 +9,14 @@
 #include <vector>
 
 #include "viso/calib/hand_eye.h"
+#include "viso/calib/pose_buffer.h"
 #include "viso/core/time.h"
 
 namespace viso::calib {
 
 class CoarseCalibrator {
  public:
-  explicit CoarseCalibrator(HandEyeParams params = {}) : params_(params) {}
+  explicit CoarseCalibrator(HandEyeParams params = {});
 
   // Camera pose T_WC (left camera in the VIO world) at t_ns; times must increase.
   void add_camera_pose(TimeNs t_ns, const Pose& T_WC);
@@ -41,7 +42,7 @@ class CoarseCalibrator {
   void try_pair_pending();
 
   HandEyeParams params_;
-  std::deque<std::pair<TimeNs, Pose>> camera_;  // recent camera poses for interpolation
+  PoseBuffer camera_;                            // recent camera poses for interpolation
   std::deque<std::pair<TimeNs, Pose>> sonar_pending_;
   std::deque<Stamped> keyframes_;                // last max_stride kept pairs
   std::vector<RelativeMotion> motions_;

@@ -1,0 +1,148 @@
+#include "viso/calib/sonar_camera_calibration.h"
+
+#include <cmath>
+
+namespace viso::calib {
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+}
+
+SonarCameraCalibration::SonarCameraCalibration(CalibParams params)
+    : params_(params),
+      coarse_(params.coarse),
+      refined_(params.refined),
+      camera_(sec_to_ns(params.coarse.max_interpolation_gap_s), sec_to_ns(10.0)) {}
+
+void SonarCameraCalibration::start_from(const Pose& T_CSo, const Mat6& covariance) {
+  from_init_ = true;
+  init_T_CSo_ = T_CSo;
+  init_cov_ = covariance;
+  stage_ = Stage::Refined;
+  last_reason_ = "refining from the given start";
+}
+
+void SonarCameraCalibration::add_camera_pose(TimeNs t_ns, const Pose& T_WC) {
+  if (stage_ == Stage::Coarse) coarse_.add_camera_pose(t_ns, T_WC);
+  if (camera_.add(t_ns, T_WC)) try_add_pending_scans();
+}
+
+void SonarCameraCalibration::add_sonar_pose(TimeNs t_ns, const Pose& T_So0So) {
+  if (stage_ == Stage::Coarse) coarse_.add_sonar_pose(t_ns, T_So0So);
+}
+
+void SonarCameraCalibration::add_sonar_scan(TimeNs t_ns,
+                                            const std::vector<Eigen::Vector3f>& points_So_m) {
+  // Scans are only useful once there is an extrinsic to refine; keep at most one per interval.
+  if (stage_ != Stage::Refined || points_So_m.empty()) return;
+  if (last_scan_ns_ >= 0 &&
+      t_ns - last_scan_ns_ < sec_to_ns(params_.session.refined_frame_interval_s))
+    return;
+  last_scan_ns_ = t_ns;
+  scans_pending_.emplace_back(t_ns, points_So_m);
+  try_add_pending_scans();
+}
+
+void SonarCameraCalibration::try_add_pending_scans() {
+  while (!scans_pending_.empty() && camera_.newest_ns() >= scans_pending_.front().first) {
+    const TimeNs t = scans_pending_.front().first;
+    if (const auto T_WC = camera_.at(t)) {
+      refined_.add_frame(*T_WC, scans_pending_.front().second);
+      ++frames_added_;
+      if (first_refined_ns_ < 0) first_refined_ns_ = t;
+      last_refined_ns_ = t;
+    }
+    scans_pending_.pop_front();
+  }
+}
+
+bool SonarCameraCalibration::update() {
+  const SessionParams& s = params_.session;
+  if (stage_ == Stage::Coarse) {
+    const size_t n = coarse_.motions().size();
+    if (n < motions_at_last_try_ + static_cast<size_t>(std::max(1, s.coarse_solve_every))) return false;
+    motions_at_last_try_ = n;
+    coarse_result_ = coarse_.solve();
+    last_reason_ = coarse_result_.ok ? "coarse ok" : coarse_result_.reason;
+    if (!coarse_result_.ok) return false;
+    stage_ = Stage::Refined;
+    return true;
+  }
+  if (stage_ != Stage::Refined) return false;
+  if (frames_added_ < s.refined_min_frames ||
+      frames_added_ < frames_at_last_solve_ + std::max(1, s.refined_solve_every))
+    return false;
+  frames_at_last_solve_ = frames_added_;
+  const bool have_prev = refined_result_.ok;
+  const Pose start = have_prev ? refined_result_.T_CSo
+                               : (from_init_ ? init_T_CSo_ : coarse_result_.T_CSo);
+  const RefineResult r = refined_.solve(start);
+  ++refined_solves_;
+  last_reason_ = r.ok ? "refined ok" : r.reason;
+  if (r.ok) {
+    // Iterate while it improves: stop once successive estimates agree.
+    const bool converged =
+        have_prev &&
+        rotation_angle_between(r.T_CSo.R, refined_result_.T_CSo.R) < s.converged_rotation_deg * kDeg &&
+        (r.T_CSo.p - refined_result_.T_CSo.p).norm() < s.converged_translation_m;
+    refined_result_ = r;
+    if (converged) {
+      stage_ = Stage::Done;
+      last_reason_ = "refined converged";
+      return true;
+    }
+  }
+  if (refined_solves_ >= s.refined_max_solves) {
+    stage_ = Stage::Done;
+    last_reason_ = refined_result_.ok ? "refined: solve limit reached" : "refined failed: " + r.reason;
+    return true;
+  }
+  return false;
+}
+
+std::string SonarCameraCalibration::status() const {
+  const char* names[] = {"coarse", "refined", "done"};
+  return std::string(names[static_cast<int>(stage_)]) + ": " + last_reason_;
+}
+
+double SonarCameraCalibration::refined_data_s() const {
+  return first_refined_ns_ < 0 ? 0.0 : ns_to_sec(last_refined_ns_ - first_refined_ns_);
+}
+
+ExtrinsicPrior SonarCameraCalibration::prior() const {
+  ExtrinsicPrior p;
+  if (refined_result_.ok) {
+    p = {refined_result_.T_CSo, refined_result_.covariance, "refined"};
+  } else if (coarse_result_.ok) {
+    p = {coarse_result_.T_CSo, coarse_result_.covariance, "coarse"};
+  } else if (from_init_) {
+    p = {init_T_CSo_, init_cov_, "init"};
+  } else {
+    return p;
+  }
+  // The solvers' covariances hold measurement noise only (no time offset, no VIO drift):
+  // a floor keeps the filter from locking onto them.
+  const double st = params_.session.prior_min_sigma_translation_m;
+  const double sr = params_.session.prior_min_sigma_rotation_deg * kDeg;
+  for (int k = 0; k < 3; ++k) p.covariance(k, k) += st * st, p.covariance(k + 3, k + 3) += sr * sr;
+  return p;
+}
+
+void SonarCameraCalibration::fill(CalibrationFile* f) const {
+  if (coarse_result_.ok) {
+    f->coarse = SonarCameraEstimate{coarse_result_.T_CSo, coarse_result_.covariance,
+                                    coarse_data_s(), "ok"};
+  } else {
+    f->coarse.reset();
+    f->coarse_status = from_init_ ? "skipped: started from --init"
+                                  : (coarse_result_.reason.empty() ? "not run" : coarse_result_.reason);
+  }
+  if (refined_result_.ok) {
+    f->refined = SonarCameraEstimate{refined_result_.T_CSo, refined_result_.covariance,
+                                     refined_data_s(), "ok"};
+  } else {
+    f->refined.reset();
+    f->refined_status = refined_result_.reason.empty() ? "not run" : refined_result_.reason;
+  }
+}
+
+}  // namespace viso::calib

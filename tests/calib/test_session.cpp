@@ -1,0 +1,80 @@
+// The whole start-up calibration fed like the System would: asynchronous camera poses (20 Hz),
+// sonar odometry poses and scans (5 Hz, 23 ms after the camera), landmarks once a second.
+#include <catch2/catch.hpp>
+#include <random>
+
+#include "synthetic_scene.h"
+#include "viso/calib/sonar_camera_calibration.h"
+
+using namespace viso;
+using namespace viso::calib;
+
+TEST_CASE("start-up calibration: coarse, then refined, then a floored prior", "[calib][session]") {
+  constexpr double kDeg = M_PI / 180.0;
+  const test::TankScene tank = test::tank_corner();
+  const Pose X = test::true_T_CSo();
+  // Camera sweeps the tank corner: yaw and pitch (two rotation axes) and travel.
+  auto T_WC_at = [](double t) {
+    const Vec3 eye(1.2 + 0.5 * std::sin(0.21 * t), 1.8 + 0.5 * std::cos(0.17 * t),
+                   1.1 + 0.25 * std::sin(0.33 * t));
+    const Vec3 target(4.0 + 0.8 * std::sin(0.5 * t), 2.8 + 1.0 * std::sin(0.37 * t + 0.5),
+                      0.5 + 0.6 * std::sin(0.61 * t));
+    return test::look_at(eye, target);
+  };
+  std::mt19937 rng(31);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Pose T_WSo0 = T_WC_at(0.023) * X;
+  SonarCameraCalibration cal;
+  std::vector<Vec3> landmarks;
+  double t_coarse = -1, t_done = -1;
+  for (int k = 0; k <= 90 * 20 && cal.stage() != Stage::Done; ++k) {
+    const double t = k / 20.0;
+    cal.add_camera_pose(sec_to_ns(t), T_WC_at(t));
+    if (k % 20 == 0) {  // landmarks: the VIO's current map (last ~15 s of features)
+      auto add = test::camera_landmarks(tank, T_WC_at(t), 150, 458.0, 752, 480, 8.0, 0.02, rng);
+      landmarks.insert(landmarks.end(), add.begin(), add.end());
+      if (landmarks.size() > 2250) landmarks.erase(landmarks.begin(), landmarks.begin() + 150);
+      cal.set_landmarks(landmarks);
+    }
+    if (k % 4 == 0) {  // sonar ping 23 ms after this camera frame, pose from sonar odometry
+      const double ts = t + 0.023;
+      Vec6 d;
+      for (int i = 0; i < 3; ++i) d(i) = 0.003 * n(rng), d(i + 3) = 0.1 * kDeg * n(rng);
+      cal.add_sonar_pose(sec_to_ns(ts), retract_right(T_WSo0.inverse() * T_WC_at(ts) * X, d));
+      if (cal.stage() == Stage::Refined)
+        cal.add_sonar_scan(sec_to_ns(ts), test::sonar_scan(tank, T_WC_at(ts) * X, 128, 32, 0.02, rng));
+    }
+    const Stage before = cal.stage();
+    if (cal.update()) {
+      if (before == Stage::Coarse) t_coarse = t;
+      if (cal.stage() == Stage::Done) t_done = t;
+    }
+  }
+  INFO(cal.status() << " coarse at " << t_coarse << " s, done at " << t_done << " s");
+  REQUIRE(cal.coarse_result().ok);
+  REQUIRE(cal.stage() == Stage::Done);
+  REQUIRE(cal.refined_result().ok);
+  const double coarse_r = rotation_angle_between(cal.coarse_result().T_CSo.R, X.R) / kDeg;
+  const double coarse_t = (cal.coarse_result().T_CSo.p - X.p).norm();
+  const double ref_r = rotation_angle_between(cal.refined_result().T_CSo.R, X.R) / kDeg;
+  const double ref_t = (cal.refined_result().T_CSo.p - X.p).norm();
+  INFO("coarse " << coarse_r << " deg " << coarse_t << " m (" << cal.coarse_data_s()
+                 << " s); refined " << ref_r << " deg " << ref_t << " m (" << cal.refined_data_s()
+                 << " s)");
+  CHECK(coarse_r < 1.0);
+  CHECK(coarse_t < 0.05);
+  CHECK(ref_r < 0.3);
+  CHECK(ref_t < 0.01);
+  const ExtrinsicPrior p = cal.prior();
+  CHECK(p.source == "refined");
+  CHECK(p.covariance(0, 0) >= 0.003 * 0.003);
+  CHECK(p.covariance(5, 5) >= std::pow(0.1 * kDeg, 2));
+  CalibrationFile f;
+  cal.fill(&f);
+  REQUIRE(f.coarse);
+  REQUIRE(f.refined);
+  CHECK(f.refined->data_s > 0.0);
+  WARN("coarse " << coarse_r << " deg " << coarse_t << " m after " << cal.coarse_data_s()
+                 << " s; refined " << ref_r << " deg " << ref_t << " m after "
+                 << cal.refined_data_s() << " s more");
+}
