@@ -35,6 +35,16 @@ std::string fmt(double x) {
 
 }  // namespace
 
+Vec3 pair_residual(const Pose& T_WSo, const Vec3& p_So, const Vec3& p_LinW,
+                   Eigen::Matrix<double, 3, 6>* d_res_d_x) {
+  const Vec3 q = T_WSo.inverse() * p_LinW;
+  if (d_res_d_x) {
+    d_res_d_x->leftCols<3>().setIdentity();
+    d_res_d_x->rightCols<3>() = -skew(q);
+  }
+  return p_So - q;
+}
+
 struct RefinedCalibrator::Frame {
   Pose T_WC;
   std::vector<Vec3> points_So;  // sonar frame, kd-tree over them (fixed: the landmarks move)
@@ -152,21 +162,18 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
   };
   auto normal_equations = [&](const Pose& X, std::vector<Vec6>* per_landmark) {
     Normal ne;
-    std::vector<Pose> T_SoW(frames_.size());
-    for (size_t f = 0; f < frames_.size(); ++f) T_SoW[f] = (frames_[f]->T_WC * X).inverse();
+    std::vector<Pose> T_WSo(frames_.size());
+    for (size_t f = 0; f < frames_.size(); ++f) T_WSo[f] = frames_[f]->T_WC * X;
     if (per_landmark) per_landmark->assign(landmarks_.size(), Vec6::Zero());
     Eigen::Matrix<double, 3, 6> J3;
     for (const auto& c : corr) {
       const Frame& fr = *frames_[c.frame];
-      const Vec3& p = fr.points_So[c.point];
-      const Vec3 q = T_SoW[c.frame] * landmarks_[c.landmark];
-      J3.leftCols<3>().setIdentity();
-      J3.rightCols<3>() = -skew(q);
+      const Vec3 r3 = pair_residual(T_WSo[c.frame], fr.points_So[c.point], landmarks_[c.landmark], &J3);
       Vec6 Jtr;
       double e2;
       if (plane) {
         const Vec3& n = fr.normals_So[c.point];
-        const double r = n.dot(p - q);
+        const double r = n.dot(r3);
         const Eigen::Matrix<double, 1, 6> J = n.transpose() * J3;
         e2 = r * r;
         const double e = std::abs(r), w = e <= huber ? 1.0 : huber / e;
@@ -176,7 +183,7 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
         ne.cost += e <= huber ? 0.5 * e2 : huber * (e - 0.5 * huber);
         ne.sum_wr2 += w * e2;
       } else {
-        const Vec3 r = p - q;
+        const Vec3& r = r3;
         e2 = r.squaredNorm();
         const double e = std::sqrt(e2), w = e <= huber ? 1.0 : huber / e;
         ne.H += w * J3.transpose() * J3;

@@ -111,3 +111,35 @@ TEST_CASE("refined stage refuses a single plane and too few pairs", "[calib][ref
     CHECK(r.reason.find("not yet") == 0);
   }
 }
+
+TEST_CASE("pair residual Jacobian matches numerical differentiation", "[calib][refined]") {
+  const Pose X = test::true_T_CSo();
+  const Pose T_WC = test::look_at(Vec3(1, 2, 1), Vec3(5, 3, 0));
+  const Vec3 p_So(3.0, -0.4, 0.7), p_L(4.1, 2.9, 0.2);
+  Eigen::Matrix<double, 3, 6> J, Jn;
+  pair_residual(T_WC * X, p_So, p_L, &J);
+  const double h = 1e-6;
+  for (int k = 0; k < 6; ++k) {
+    Vec6 d = Vec6::Zero();
+    d(k) = h;
+    Jn.col(k) = (pair_residual(T_WC * retract_right(X, d), p_So, p_L) -
+                 pair_residual(T_WC * retract_right(X, -d), p_So, p_L)) / (2 * h);
+  }
+  CHECK((J - Jn).cwiseAbs().maxCoeff() < 1e-7);
+}
+
+TEST_CASE("plain point-to-point (paper form) also reduces the error, less precisely",
+          "[calib][refined]") {
+  RefineParams p;
+  p.point_to_plane = false;
+  Scene s = make_scene(test::tank_corner(), 10, 0.02, 0.02, 5, p);
+  const Pose X = test::true_T_CSo();
+  const Pose X0 = perturb(X, 3.0, 0.08);
+  const RefineResult r = s.cal.solve(X0);
+  REQUIRE(r.ok);
+  const double err_r = rotation_angle_between(r.T_CSo.R, X.R) / kDeg;
+  const double err_t = (r.T_CSo.p - X.p).norm();
+  INFO("point-to-point error " << err_r << " deg " << err_t << " m");
+  CHECK(err_r < 0.5 * 3.0);
+  CHECK(err_t < 0.5 * 0.08);
+}

@@ -27,6 +27,13 @@ inline Pose apply_p2p_correction(const Pose& T_WC, const Pose& T_P2P, const Pose
   return T_WC.inverse() * T_P2P * T_WC * T_CSo;
 }
 
+// Residual of one landmark-sonar pair in the sonar frame, r = p_So - q with q = T_WSo^-1 p_LinW
+// (T_WSo = T_WCi T_CSo), and its Jacobian with respect to the right perturbation of T_CSo
+// (equal to that of T_WSo): q moves to Exp(-phi) (q - rho), so d r / d(rho, phi) = [I, -[q]x].
+// The plane form used by default is n^T r with the sonar surface normal n (fixed in So).
+Vec3 pair_residual(const Pose& T_WSo, const Vec3& p_So, const Vec3& p_LinW,
+                   Eigen::Matrix<double, 3, 6>* d_res_d_x = nullptr);
+
 struct RefineResult {
   bool ok = false;
   std::string reason;              // why not ok ("not yet: ..." / "degenerate: ...")
