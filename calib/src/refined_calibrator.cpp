@@ -24,6 +24,9 @@ struct Correspondence {
   int frame;
   int point;     // sonar point index in the frame
   int landmark;  // landmark index
+  bool operator==(const Correspondence& o) const {
+    return frame == o.frame && point == o.point && landmark == o.landmark;
+  }
 };
 
 std::string fmt(double x) {
@@ -49,12 +52,18 @@ struct RefinedCalibrator::Frame {
   Pose T_WC;
   std::vector<Vec3> points_So;  // sonar frame, kd-tree over them (fixed: the landmarks move)
   std::vector<Vec3> normals_So;  // unit surface normal per point, zero where not planar
+  double range_min_m = 0.0, range_max_m = 0.0;  // of the points: cheap pre-test of landmarks
   CloudAdaptor adaptor;
   KdTree tree;
   Frame(const Pose& T, std::vector<Vec3> pts, const RefineParams& p)
       : T_WC(T), points_So(std::move(pts)), adaptor{&points_So},
         tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {
     tree.buildIndex();
+    range_min_m = 1e300;
+    for (const auto& x : points_So) {
+      range_min_m = std::min(range_min_m, x.norm());
+      range_max_m = std::max(range_max_m, x.norm());
+    }
     if (p.point_to_plane) compute_normals(p);
   }
   // Local plane fit (PCA of the k nearest sonar points) per point.
@@ -142,6 +151,8 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
       const Pose T_SoW = (fr.T_WC * X).inverse();
       for (int l = 0; l < static_cast<int>(landmarks_.size()); ++l) {
         const Vec3 q = T_SoW * landmarks_[l];
+        const double range = q.norm();
+        if (range > fr.range_max_m + radius || range < fr.range_min_m - radius) continue;
         unsigned int idx = 0;
         double d2 = 0.0;
         if (fr.tree.knnSearch(q.data(), 1, &idx, &d2) != 1 || d2 > r2) continue;
@@ -214,9 +225,13 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
   }
   Normal ne;
   bool last_radius = false;
+  std::vector<Correspondence> previous;
   while (true) {
+    previous.clear();
     for (int pass = 0; pass < params_.max_passes; ++pass) {
       associate(X, radius);
+      if (corr == previous) break;  // same pairs as the converged pass: nothing left to gain
+      previous = corr;
       ++res.passes;
       if (static_cast<int>(corr.size()) < params_.min_correspondences) return too_few(radius);
       double step = 0.0;

@@ -58,7 +58,7 @@ struct RefineParams {
   double huber_m = 0.03;         // Huber threshold on point-to-point distance
   int max_passes = 8;            // association passes per radius
   int gauss_newton_steps = 5;    // steps per association pass
-  double converged_step = 1e-6;  // norm of the 6-vector step that ends a pass
+  double converged_step = 1e-4;  // norm of the 6-vector step [m, rad] that ends a pass
   int min_correspondences = 60;  // fewer: "not yet"
   int max_frames = 20;           // frames accumulated (oldest dropped)
   int max_points_per_frame = 4000;  // sonar points kept per frame (uniform stride)
