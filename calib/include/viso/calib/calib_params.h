@@ -58,11 +58,16 @@ struct RefineParams {
   double huber_m = 0.03;         // Huber threshold on point-to-point distance
   int max_passes = 8;            // association passes per radius
   int gauss_newton_steps = 5;    // steps per association pass
-  double converged_step = 1e-6;  // norm of the 6-vector step that ends a pass
+  double converged_step = 1e-4;  // norm of the 6-vector step [m, rad] that ends a pass
   int min_correspondences = 60;  // fewer: "not yet"
   int max_frames = 20;           // frames accumulated (oldest dropped)
   int max_points_per_frame = 4000;  // sonar points kept per frame (uniform stride)
   double min_information = 5.0;     // smallest Hessian eigenvalue accepted (else degenerate)
+  // Residual: the landmark-to-sonar-point difference projected on the local sonar surface normal
+  // (removes the bias of the sonar's beam spacing); false = full 3D point-to-point.
+  bool point_to_plane = true;
+  int normal_neighbours = 10;       // sonar points in the local plane fit
+  double max_plane_thickness = 0.2; // sqrt(smallest / middle eigenvalue) of the fit; above: no normal
 
   template <class V>
   void visit(V& v) {
@@ -77,17 +82,48 @@ struct RefineParams {
     v("max_frames", max_frames, "frames accumulated");
     v("max_points_per_frame", max_points_per_frame, "sonar points kept per frame");
     v("min_information", min_information, "smallest accepted Hessian eigenvalue");
+    v("point_to_plane", point_to_plane, "project residuals on the sonar surface normal");
+    v("normal_neighbours", normal_neighbours, "points in the local normal fit");
+    v("max_plane_thickness", max_plane_thickness, "reject normals of thick neighbourhoods");
+  }
+};
+
+// Staging of the start-up calibration (sonar_camera_calibration.h) and the hand-over.
+struct SessionParams {
+  int coarse_solve_every = 4;             // new relative motions between coarse attempts
+  double refined_frame_interval_s = 0.4;  // at most one sonar scan per interval is kept
+  int refined_min_frames = 8;             // scans before the first refined solve
+  int refined_solve_every = 4;            // new scans between refined solves
+  double converged_rotation_deg = 0.05;   // successive refined results closer than this ...
+  double converged_translation_m = 0.002; // ... end the refined stage
+  int refined_max_solves = 12;            // the stage ends after this many solves regardless
+  double prior_min_sigma_rotation_deg = 0.1;   // floor added to the hand-over covariance
+  double prior_min_sigma_translation_m = 0.003;
+
+  template <class V>
+  void visit(V& v) {
+    v("coarse_solve_every", coarse_solve_every, "motions between coarse attempts");
+    v("refined_frame_interval_s", refined_frame_interval_s, "min time between kept scans [s]");
+    v("refined_min_frames", refined_min_frames, "scans before the first refined solve");
+    v("refined_solve_every", refined_solve_every, "new scans between refined solves");
+    v("converged_rotation_deg", converged_rotation_deg, "refined convergence (rotation)");
+    v("converged_translation_m", converged_translation_m, "refined convergence (translation)");
+    v("refined_max_solves", refined_max_solves, "refined solves before the stage ends");
+    v("prior_min_sigma_rotation_deg", prior_min_sigma_rotation_deg, "hand-over floor [deg]");
+    v("prior_min_sigma_translation_m", prior_min_sigma_translation_m, "hand-over floor [m]");
   }
 };
 
 struct CalibParams {
   HandEyeParams coarse;
   RefineParams refined;
+  SessionParams session;
 
   template <class V>
   void visit(V& v) {
     v.section("coarse", coarse, "hand-eye stage");
     v.section("refined", refined, "landmark registration stage");
+    v.section("session", session, "staging and hand-over to the filter");
   }
 };
 
