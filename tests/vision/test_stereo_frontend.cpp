@@ -197,6 +197,55 @@ TEST_CASE("front-end: the IMU rotation prior carries tracks through fast turns",
   CHECK(transposed < 0.5 * with_prior);
 }
 
+// Content that changes under the features (a sudden occluder in cam0, or a region of cam1 that
+// does not show what cam0 shows): KLT still returns positions there, the forward-backward and
+// epipolar checks must drop them. RANSAC is off so that only those checks act.
+TEST_CASE("front-end: forward-backward and epipolar checks drop matches on changed content", "[vision]") {
+  const auto& sc = scene();
+  cv::Mat junk(140, 160, CV_8U);
+  cv::RNG rng(5);
+  rng.fill(junk, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(junk, junk, cv::Size(0, 0), 1.5);
+  const cv::Rect box(300, 170, junk.cols, junk.rows);
+  const cv::Rect core(box.x + 12, box.y + 12, box.width - 24, box.height - 24);
+  StereoFrontendParams p;
+  p.use_ransac = false;
+  StereoFrontend fe(p, sc.rig());
+  FrameTracks tr;
+  for (int k = 0; k < 3; ++k)
+    fe.process(sc.render(test::SyntheticStereo::T_WC0(k), k * kDt),
+               k ? rotation_prior(k) : Eigen::Matrix3d::Identity(), &tr);
+  int before = 0;
+  for (const auto& o : tr.observations) before += core.contains(cv::Point(o.px_left.x(), o.px_left.y()));
+  REQUIRE(before >= 4);
+  SECTION("occluder appears in cam0") {
+    StereoFrame f = sc.render(test::SyntheticStereo::T_WC0(3), 3 * kDt);
+    junk.copyTo(f.left(box));
+    fe.process(f, rotation_prior(3), &tr);
+    int continued = 0;
+    for (const auto& o : tr.observations) {
+      const FeatureTrack* t = fe.database().find(o.id);
+      continued += t && t->t_ns.size() > 1 && core.contains(cv::Point(o.px_left.x(), o.px_left.y()));
+    }
+    CHECK(continued == 0);
+    CHECK(tr.num_rejected + static_cast<int>(tr.lost_ids.size()) >= before);
+  }
+  SECTION("cam1 shows something else") {
+    StereoFrame f = sc.render(test::SyntheticStereo::T_WC0(3), 3 * kDt);
+    junk.copyTo(f.right(box - cv::Point(18, 0)));  // where cam0's box content lands in cam1
+    fe.process(f, rotation_prior(3), &tr);
+    int inside = 0, matched = 0;
+    for (const auto& o : tr.observations) {
+      if (!core.contains(cv::Point(o.px_left.x(), o.px_left.y()))) continue;
+      ++inside;
+      matched += o.has_right;
+    }
+    INFO(matched << " of " << inside << " features over the changed region matched in cam1");
+    CHECK(inside >= 4);  // cam0 is untouched: tracks go on
+    CHECK(matched == 0);
+  }
+}
+
 TEST_CASE("front-end: bad input is an error, colour input is converted", "[vision]") {
   const auto& sc = scene();
   StereoFrontend fe(StereoFrontendParams{}, sc.rig());

@@ -39,6 +39,14 @@ float dist2(const cv::Point2f& a, const cv::Point2f& b) {
 
 }  // namespace
 
+void StereoFrontend::photometric_ok(std::vector<std::uint8_t>* ok) const {
+  // err_ holds, per point, KLT's mean absolute difference between the two matched windows
+  // (grey levels): a match that converged onto different content has a large one.
+  ok->resize(err_.size());
+  for (size_t i = 0; i < err_.size(); ++i)
+    (*ok)[i] = p_.klt_max_error <= 0 || (std::isfinite(err_[i]) && err_[i] <= p_.klt_max_error);
+}
+
 void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out) {
   timings_.temporal_ms = timings_.ransac_ms = 0;
   if (!have_prev_ || prev_.size() == 0) return;
@@ -61,6 +69,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   pred_ = pts_b_;
   cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, pts_a_, pts_b_, status_, err_, win_, p_.klt_levels,
                            criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  photometric_ok(&photo_ok_);  // from the forward pass's err_, before the backward pass
   // Forward-backward: track the result back to k-1 and require it to land where it started.
   // The backward search is seeded by the reversed prediction, not by the answer (which would
   // let it settle on the start point however wrong the forward match was).
@@ -74,7 +83,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   xy_cur_.clear();
   for (size_t i = 0; i < n; ++i) {
     if (!status_[i] || !inside(cam, pts_b_[i], p_.border_px * 0.5)) continue;  // lost
-    if (!status_back_[i] || dist2(pts_c_[i], pts_a_[i]) > fb2) {
+    if (!status_back_[i] || !photo_ok_[i] || dist2(pts_c_[i], pts_a_[i]) > fb2) {
       ++out->num_rejected;
       continue;
     }
@@ -181,6 +190,7 @@ void StereoFrontend::match_stereo() {
   pred_ = pts_b_;
   cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, cur_.px, pts_b_, status_, err_, win_, p_.klt_levels,
                            criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  photometric_ok(&photo_ok_);
   if (p_.stereo_fb_check) {
     pts_c_.resize(n);  // seeded by the reversed seed offset (see track_temporal)
     for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
@@ -191,7 +201,7 @@ void StereoFrontend::match_stereo() {
   for (size_t i = 0; i < n; ++i) {
     cur_.has_right[i] = 0;
     cur_.depth_m[i] = kNaN;
-    if (!status_[i] || !inside(cam1, pts_b_[i], p_.border_px * 0.5)) continue;
+    if (!status_[i] || !photo_ok_[i] || !inside(cam1, pts_b_[i], p_.border_px * 0.5)) continue;
     if (p_.stereo_fb_check && (!status_back_[i] || dist2(pts_c_[i], cur_.px[i]) > fb2)) continue;
     const Eigen::Vector2d xy1 = undistort(cam1, pts_b_[i]);
     if (rig_.epipolar_error_px(cur_.xy[i], xy1) > p_.stereo_epipolar_px) continue;

@@ -31,6 +31,7 @@ struct StereoFrontendParams {
   int klt_iterations = 15;
   double klt_epsilon = 0.03;
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
+  double klt_max_error = 20.0;   // mean absolute grey difference of the matched windows (0: off)
   bool stereo_fb_check = true;   // also check left->right matches forward-backward
 
   // Stereo matching (cam0 -> cam1) checked against the calibrated extrinsic.
@@ -70,6 +71,7 @@ struct StereoFrontendParams {
     v("klt_iterations", klt_iterations, "KLT iterations per level");
     v("klt_epsilon", klt_epsilon, "KLT convergence step, px");
     v("fb_threshold_px", fb_threshold_px, "forward-backward check limit, px");
+    v("klt_max_error", klt_max_error, "KLT photometric limit, mean abs grey difference (0: off)");
     v("stereo_fb_check", stereo_fb_check, "forward-backward check of stereo matches too");
     v("stereo_epipolar_px", stereo_epipolar_px, "stereo epipolar distance limit, px");
     v("stereo_min_depth_m", stereo_min_depth_m, "stereo depth accepted from, m");

@@ -86,6 +86,7 @@ class StereoFrontend {
   void track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out);
   int prune_and_detect();  // returns the number of new features
   void match_stereo();
+  void photometric_ok(std::vector<std::uint8_t>* ok) const;  // from err_ of the last KLT
   double median_depth();
 
   StereoFrontendParams p_;
@@ -108,7 +109,7 @@ class StereoFrontend {
   Tracks prev_, cur_;
   // Scratch buffers reused every frame.
   std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, pred_, new_pts_;
-  std::vector<std::uint8_t> status_, status_back_, mask_;
+  std::vector<std::uint8_t> status_, status_back_, photo_ok_, mask_;
   std::vector<float> err_;
   std::vector<int> order_, src_index_;
   std::vector<Eigen::Vector2d> xy_prev_, xy_cur_;
