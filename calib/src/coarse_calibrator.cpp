@@ -13,6 +13,7 @@ void CoarseCalibrator::add_camera_pose(TimeNs t_ns, const Pose& T_WC) {
 }
 
 void CoarseCalibrator::add_sonar_pose(TimeNs t_ns, const Pose& T_So0So) {
+  if (!T_So0So.R.allFinite() || !T_So0So.p.allFinite()) return;
   if (!sonar_pending_.empty() && t_ns <= sonar_pending_.back().first) return;
   sonar_pending_.emplace_back(t_ns, T_So0So);
   try_pair_pending();
@@ -29,6 +30,9 @@ void CoarseCalibrator::try_pair_pending() {
 }
 
 void CoarseCalibrator::add_pair(TimeNs t_ns, const Pose& T_WC, const Pose& T_So0So) {
+  if (!T_WC.R.allFinite() || !T_WC.p.allFinite() || !T_So0So.R.allFinite() ||
+      !T_So0So.p.allFinite())
+    return;  // a lost track's NaN pose would poison every later motion
   if (!keyframes_.empty()) {
     const Stamped& last = keyframes_.back();
     const Pose A = last.T_WC.inverse() * T_WC;

@@ -5,6 +5,7 @@
 namespace viso::calib {
 
 bool PoseBuffer::add(TimeNs t_ns, const Pose& T) {
+  if (!T.R.allFinite() || !T.p.allFinite()) return false;  // bad input never enters the buffer
   if (!poses_.empty() && t_ns <= poses_.back().first) return false;
   poses_.emplace_back(t_ns, T);
   while (poses_.size() > 2 && poses_[1].first < t_ns - keep_ns_) poses_.pop_front();

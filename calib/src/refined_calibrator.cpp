@@ -111,6 +111,7 @@ void RefinedCalibrator::add_frame(const Pose& T_WC, const std::vector<Eigen::Vec
 }
 
 void RefinedCalibrator::add_frame(const Pose& T_WC, const std::vector<Vec3>& pts) {
+  if (!T_WC.R.allFinite() || !T_WC.p.allFinite()) return;
   const size_t n = pts.size();
   const size_t max_n = static_cast<size_t>(std::max(1, params_.max_points_per_frame));
   const size_t stride = n > max_n ? (n + max_n - 1) / max_n : 1;
@@ -124,10 +125,14 @@ void RefinedCalibrator::add_frame(const Pose& T_WC, const std::vector<Vec3>& pts
     frames_.erase(frames_.begin());
 }
 
-void RefinedCalibrator::set_landmarks(std::vector<Vec3> p_LinW) { landmarks_ = std::move(p_LinW); }
+void RefinedCalibrator::set_landmarks(std::vector<Vec3> p_LinW) {
+  landmarks_.clear();
+  add_landmarks(p_LinW);
+}
 
 void RefinedCalibrator::add_landmarks(const std::vector<Vec3>& p_LinW) {
-  landmarks_.insert(landmarks_.end(), p_LinW.begin(), p_LinW.end());
+  for (const Vec3& p : p_LinW)
+    if (p.allFinite()) landmarks_.push_back(p);
 }
 
 RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {

@@ -198,3 +198,23 @@ TEST_CASE("coarse calibrator pairs asynchronous poses and waits for excitation",
   CHECK(rotation_angle_between(r.T_CSo.R, X.R) / kDeg < 0.2);
   CHECK((r.T_CSo.p - X.p).norm() < 0.01);
 }
+
+TEST_CASE("non-finite poses are ignored, not propagated", "[calib][hand_eye]") {
+  const Pose X = test::true_T_CSo();
+  std::mt19937 rng(5);
+  CoarseCalibrator cal;
+  Pose bad;
+  bad.p = Vec3(std::nan(""), 0, 0);
+  for (int k = 0; k < 200; ++k) {
+    const double t = k * 0.2;
+    const Pose T_WC(so3_exp(Vec3(0.4 * std::sin(0.9 * t), 0.4 * std::cos(0.7 * t), 0.3 * std::sin(0.3 * t))),
+                    Vec3(std::sin(0.2 * t), std::cos(0.25 * t), 0.1 * t));
+    cal.add_pair(sec_to_ns(t), k % 17 == 5 ? bad : T_WC, (X.inverse() * T_WC * X));
+    cal.add_sonar_pose(sec_to_ns(t + 0.01), bad);
+  }
+  const HandEyeResult r = cal.solve();
+  REQUIRE(r.ok);
+  for (const auto& m : cal.motions()) REQUIRE(m.A.p.allFinite());
+  CHECK(rotation_angle_between(r.T_CSo.R, X.R) < 1e-6);
+  CHECK((r.T_CSo.p - X.p).norm() < 1e-6);
+}

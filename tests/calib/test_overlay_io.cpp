@@ -11,6 +11,8 @@
 #include "viso/calib/calibration_yaml.h"
 #include "viso/calib/overlay.h"
 #include "viso/calib/refined_calibrator.h"
+#include "viso/calib/calib_params.h"
+#include "viso/core/config.h"
 #include "viso/core/csv.h"
 
 using namespace viso;
@@ -174,4 +176,21 @@ TEST_CASE("calibration.yaml reader rejects bad input with the key", "[calib][io]
       "calib_bad3.yaml",
       "cam0:\n  T_BS: {cols: 4, rows: 4, data: [1,0,0,x, 0,1,0,0, 0,0,1,0, 0,0,0,1]}\n");
   CHECK_THROWS_WITH(read_calibration_yaml(not_num), Catch::Contains("data[3]"));
+}
+
+TEST_CASE("calibration params load from YAML and reject unknown keys", "[calib][io]") {
+  const std::string dir = std::string(VISO_BINARY_DIR);
+  const std::string dumped = config::dump_yaml(CalibParams{});
+  CHECK(dumped.find("min_second_axis_rotation_deg") != std::string::npos);
+  CHECK(dumped.find("point_to_plane") != std::string::npos);
+  const std::string good = dir + "/calib_params_good.yaml";
+  std::ofstream(good) << "coarse:\n  min_motions: 30\nrefined:\n  radius_end_m: 0.05\n";
+  CalibParams p;
+  config::load_yaml_file(good, p);
+  CHECK(p.coarse.min_motions == 30);
+  CHECK(p.refined.radius_end_m == 0.05);
+  CHECK(p.session.refined_min_frames == SessionParams{}.refined_min_frames);
+  const std::string bad = dir + "/calib_params_bad.yaml";
+  std::ofstream(bad) << "refined:\n  radius_ennd_m: 0.05\n";
+  CHECK_THROWS_WITH(config::load_yaml_file(bad, p), Catch::Contains("refined.radius_ennd_m"));
 }
