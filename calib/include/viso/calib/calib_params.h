@@ -97,8 +97,8 @@ struct SessionParams {
   double converged_rotation_deg = 0.05;   // successive refined results closer than this ...
   double converged_translation_m = 0.002; // ... end the refined stage
   int refined_max_solves = 12;            // the stage ends after this many solves regardless
-  double prior_min_sigma_rotation_deg = 0.1;   // floor added to the hand-over covariance
-  double prior_min_sigma_translation_m = 0.003;
+  double prior_min_sigma_rotation_deg = 0.2;   // floor added to the hand-over covariance
+  double prior_min_sigma_translation_m = 0.005;
 
   template <class V>
   void visit(V& v) {
