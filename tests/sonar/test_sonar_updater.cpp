@@ -100,7 +100,7 @@ TEST_CASE("SIO: sonar updates bound the IMU drift on a simulated tank run", "[so
   const Vec3 bg(0.002, -0.003, 0.001), ba(0.03, -0.02, 0.04);  // true biases (unknown to the filter)
   std::mt19937 rng(21);
   std::normal_distribution<double> nd(0.0, 1.0);
-  auto gauss3 = [&](double s) { return Vec3(nd(rng), nd(rng), nd(rng)) * s; };
+  auto gauss3 = [&](double s) -> Vec3 { return Vec3(nd(rng), nd(rng), nd(rng)) * s; };
 
   auto run = [&](bool with_sonar, const SonarUpdaterParams& up, double* err_end_m,
                  double* err_rot_deg, SonarUpdater** out_upd, filter::Filter** out_f) {
@@ -174,4 +174,24 @@ TEST_CASE("SIO: sonar updates bound the IMU drift on a simulated tank run", "[so
   CHECK(f1->clones(SonarUpdater::kGroup).size() == u1->keyframes().all().size());
   // The extrinsic stays near its true value (started at the truth, uncertain by 2 cm / 1 deg).
   CHECK((u1->T_ISo().p - sim_T_ISo().p).norm() < 0.03);
+}
+
+#include "sio_sim.h"
+#include "viso/filter/chi2.h"
+
+TEST_CASE("SIO consistency: Monte-Carlo pose NEES within the chi-square band", "[sonar][updater][nees]") {
+  const int runs = 8;
+  const std::vector<double> nees = sio_pose_nees(runs, 4.0, SonarUpdaterParams{});
+  REQUIRE(nees.size() >= 15);
+  double avg = 0;
+  for (double v : nees) avg += v;
+  avg /= nees.size();
+  // The run-mean of a consistent 6-dof NEES lies in chi2(6 runs)/runs at 95%; averaging over
+  // the (correlated) scans only narrows it, so this band is a loose but failing-capable check:
+  // a clearly overconfident or overly conservative filter lands outside it.
+  const double lo = filter::chi2_quantile(0.025, 6 * runs) / runs;
+  const double hi = filter::chi2_quantile(0.975, 6 * runs) / runs;
+  INFO("average pose NEES " << avg << ", band " << lo << " - " << hi);
+  CHECK(avg > lo);
+  CHECK(avg < hi);
 }

@@ -1,0 +1,73 @@
+#pragma once
+// Test-only Monte-Carlo of the SIO filter (IMU + sonar updater) on the simulated tank: each run
+// draws its initial state and IMU biases from the prior, white IMU noise at the ImuNoise
+// densities, sonar scans at 5 Hz with 1 cm range noise. Returns the 6-dof pose NEES
+// ([theta_W, p_IinW] of the IMU block) averaged over runs, per scan.
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "sonar_sim.h"
+#include "viso/filter/filter.h"
+#include "viso/sonar/sonar_updater.h"
+
+namespace viso::sonar::testing {
+
+inline std::vector<double> sio_pose_nees(int runs, double T, const SonarUpdaterParams& params) {
+  const Truth tr;
+  const auto sc = tank_scene();
+  const Vec3 g_W(0, 0, -9.81);
+  const ImuNoise noise;
+  const double rate = 200.0;
+  std::vector<double> nees_sum;  // per scan index
+  for (int run = 0; run < runs; ++run) {
+    std::mt19937 rng(1000 + run);
+    std::normal_distribution<double> nd(0.0, 1.0);
+    auto g3 = [&](double s) -> Vec3 { return Vec3(nd(rng), nd(rng), nd(rng)) * s; };
+    filter::FilterParams fp;
+    fp.zupt.enabled = false;
+    filter::Filter f(fp, noise);
+    SonarUpdaterParams up;
+    up = params;
+    up.estimate_extrinsic = false;  // T_ISo known here: the NEES is of the IMU pose alone
+    SonarUpdater upd(sim_T_ISo(), up);
+    // Initial state drawn from its prior; biases drawn from theirs.
+    Eigen::Matrix<double, 15, 1> sig;
+    sig << Vec3::Constant(1e-3), Vec3::Constant(1e-3), Vec3::Constant(1e-2), Vec3::Constant(3e-3),
+        Vec3::Constant(3e-2);
+    const Vec3 bg = g3(3e-3), ba = g3(3e-2);
+    filter::ImuState x;
+    x.R_WI = so3_exp(g3(1e-3)) * tr.T_WI(0).R;
+    x.p_IinW = tr.T_WI(0).p + g3(1e-3);
+    x.v_IinW = tr.v_W(0) + g3(1e-2);
+    const Eigen::Matrix<double, 15, 15> P = sig.cwiseAbs2().asDiagonal();
+    int scan = 0;
+    for (int k = 0; k <= static_cast<int>(T * rate); ++k) {
+      const double t = k / rate;
+      const TimeNs t_ns = static_cast<TimeNs>(std::llround(t * 1e9));
+      ImuSample s;
+      s.t_ns = t_ns;
+      s.gyro_radps = tr.w_I() + bg + g3(noise.gyroscope_noise_density * std::sqrt(rate));
+      s.accel_mps2 = tr.T_WI(t).R.transpose() * (tr.a_W(t) - g_W) + ba +
+                     g3(noise.accelerometer_noise_density * std::sqrt(rate));
+      f.feed_imu(s);
+      if (k == 0) f.initialize(t_ns, x, P), upd.attach(f);
+      if (k > 0 && k % 40 == 0) {
+        SonarScan sn = simulate_scan(sc, tr.T_WI(t) * sim_T_ISo(), &rng, 0.01);
+        sn.t_ns = t_ns;
+        upd.process(f, sn);
+        f.propagate_to(t_ns);
+        const auto& st = f.state();
+        Eigen::Matrix<double, 6, 1> e;
+        e << so3_log(tr.T_WI(t).R * st.imu().value.R_WI.transpose()), tr.T_WI(t).p - st.imu().value.p_IinW;
+        const Eigen::Matrix<double, 6, 6> C = st.covariance().topLeftCorner<6, 6>();
+        if (static_cast<int>(nees_sum.size()) <= scan) nees_sum.push_back(0.0);
+        nees_sum[scan++] += e.dot(C.ldlt().solve(e));
+      }
+    }
+  }
+  for (double& v : nees_sum) v /= runs;
+  return nees_sum;
+}
+
+}  // namespace viso::sonar::testing
