@@ -11,6 +11,8 @@
 #include "viso/core/csv.h"
 #include "viso/core/dataset.h"
 #include "viso/core/trajectory_io.h"
+#include "viso/map/triangle_mesh.h"
+#include "viso/sonar/sonar_file.h"
 #include "viso/tools/system.h"
 
 namespace fs = std::filesystem;
@@ -68,7 +70,11 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
                  {"visual_updates", c.visual_updates},
                  {"visual_features_gated", c.visual_gated},
                  {"visual_features_failed", c.visual_failed},
-                 {"zero_velocity_updates", c.zupts}};
+                 {"zero_velocity_updates", c.zupts},
+                 {"sonar_updates", c.sonar_updates},
+                 {"sonar_features", c.sonar_features},
+                 {"sonar_inliers", c.sonar_inliers},
+                 {"sonar_correspondences_gated", c.sonar_gated}};
   if (r.accuracy) {
     j["accuracy"] = eval::to_json(*r.accuracy);
     j["accuracy"]["path_length_m"] = r.path_length_m;
@@ -140,6 +146,7 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
 
   DatasetReaderOptions ro;
   ro.use_cameras = r.mode != "sio" || opt.config.run.build_map;
+  ro.sonar_recording_loader = sonar::load_sonar_recording;
   DatasetReader reader(opt.sequence, ro, warn);
   System sys(opt.config, reader.rig());
   Trajectory imu_traj;
@@ -189,6 +196,7 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     r.timings.push_back({"visual_frontend", v->frontend_timing()});
     r.timings.push_back({"visual_update", v->update_timing()});
   }
+  if (sys.sonar()) r.timings.push_back({"sonar", sys.sonar_timing()});
   if (sys.mapper()) r.timings.push_back({"map", sys.map_timing()});
   for (const auto& w : sys.warnings()) warnings.push_back(w);
 
@@ -217,7 +225,15 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     for (const auto* s : {&rig.cam0, &rig.cam1})
       if (*s) cal.sensors.push_back({(*s)->name, (*s)->T_BS, Mat6::Zero(), ns_to_sec((*s)->time_offset_ns)});
   }
-  if (rig.sonar0) cal.sensors.push_back({"sonar0", rig.sonar0->T_BS, Mat6::Zero(), ns_to_sec(rig.sonar0->time_offset_ns)});
+  if (rig.sonar0) {
+    calib::SensorExtrinsic e{"sonar0", rig.sonar0->T_BS, Mat6::Zero(), ns_to_sec(rig.sonar0->time_offset_ns)};
+    if (const auto* so = sys.sonar()) {
+      e.T_BS = rig.imu0.T_BS * so->T_ISo();
+      if (const auto* b = so->extrinsic_block(); b && sys.filter().initialized() && b->offset() >= 0)
+        e.covariance = to_right_translation_first(sys.filter().state().marginal_covariance({b}), e.T_BS.R);
+    }
+    cal.sensors.push_back(e);
+  }
   write_calibration_yaml((out / "calibration.yaml").string(), cal);
   r.outputs.push_back("calibration.yaml");
 
@@ -228,8 +244,6 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
       for (const char* f : {"map.ot", "map_cloud.ply", "map_mesh.ply", "map_top.png", "map_side.png"})
         if (fs::exists(out / f)) r.outputs.push_back(f);
     }
-    const fs::path gt_mesh = fs::path(opt.sequence) / "world" / "mesh.ply";
-    if (fs::exists(gt_mesh)) r.map_metrics = mapper->metrics(gt_mesh.string());
   }
 
   // Accuracy against ground truth.
@@ -264,6 +278,18 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     } catch (const InputError& e) {
       warnings.push_back(std::string("evaluation skipped: ") + e.what());
     }
+  }
+  // Map against the true surface: the map is in the estimate's world frame, so the true mesh is
+  // brought into it with the trajectory alignment (identity without ground truth).
+  const fs::path gt_mesh = fs::path(opt.sequence) / "world" / "mesh.ply";
+  if (auto* mapper = sys.mapper(); mapper && fs::exists(gt_mesh)) {
+    map::TriangleMesh mesh = map::read_ply_mesh(gt_mesh.string());
+    if (r.accuracy) {
+      const auto& A = r.accuracy->paired.T_ref_est;  // p_ref = s R p_est + t
+      for (auto& v : mesh.vertices)
+        v = (A.R.transpose() * (v.cast<double>() - A.t) / A.s).cast<float>();
+    }
+    r.map_metrics = mapper->metrics(mesh);
   }
   r.peak_rss_mib = peak_rss_mib();
   r.warnings = warnings;

@@ -18,7 +18,8 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
   }
   if (use_sonar) {
     if (!rig_.sonar0) throw InputError("mode '" + mode + "' needs a sonar (sonar0), which this sequence lacks");
-    warn("the sonar updater is not in this build yet: sonar scans are used for the map only");
+    const Pose T_ISo = rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
+    sonar_ = std::make_unique<sonar::SonarUpdater>(T_ISo, config_.sonar);
   }
   if (config_.run.build_map && rig_.sonar0)
     mapper_ = std::make_unique<map::Mapper>(config_.map, rig_.cam0 ? rig_.cam0->camera : std::nullopt);
@@ -44,6 +45,7 @@ void System::on_imu(const ImuSample& s) {
   if (!was_init && filter_.initialized()) {
     counts_.init_t_ns = s.t_ns;
     if (visual_) visual_->attach(filter_);
+    if (sonar_) sonar_->attach(filter_);
   }
   counts_.zupts = filter_.zupt_count();
 }
@@ -85,11 +87,24 @@ void System::on_scan(const SonarScan& s) {
     ++counts_.scans_before_init;
     return;
   }
-  if (!filter_.propagate_to(s.t_ns)) return;
-  if (config_.run.mode != "vio") record_pose(s.t_ns);
+  if (sonar_) {
+    {
+      ScopedTimer t(&sonar_ms_);
+      sonar_->process(filter_, s);
+    }
+    const auto& st = sonar_->last_step();
+    counts_.sonar_updates += st.result.applied ? 1 : 0;
+    counts_.sonar_gated += st.gated_out;
+    counts_.sonar_inliers += st.inliers;
+    counts_.sonar_features += st.features;
+  } else if (!filter_.propagate_to(s.t_ns)) {
+    return;
+  }
+  if (sonar_) record_pose(s.t_ns);
   if (mapper_) {
     ScopedTimer t(&map_ms_);
-    const Pose T_WSo = filter_.state().imu().value.T_WI() * rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
+    const Pose T_ISo = sonar_ ? sonar_->T_ISo() : rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
+    const Pose T_WSo = filter_.state().imu().value.T_WI() * T_ISo;
     mapper_->add_scan(s, T_WSo);
   }
 }

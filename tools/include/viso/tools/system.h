@@ -16,6 +16,7 @@
 #include "viso/filter/filter.h"
 #include "viso/map/mapper.h"
 #include "viso/tools/system_config.h"
+#include "viso/sonar/sonar_updater.h"
 #include "viso/vision/visual_pipeline.h"
 
 namespace viso {
@@ -28,6 +29,7 @@ struct SystemCounts {
   long long features_tracked = 0;       // sum over frames of tracked features
   long long visual_updates = 0, visual_gated = 0, visual_failed = 0;
   long long zupts = 0;
+  long long sonar_updates = 0, sonar_gated = 0, sonar_inliers = 0, sonar_features = 0;
   TimeNs init_t_ns = -1;
 };
 
@@ -49,6 +51,8 @@ class System {
   const std::vector<std::string>& warnings() const { return warnings_; }
   const filter::Filter& filter() const { return filter_; }
   const vision::VisualPipeline* visual() const { return visual_.get(); }
+  const sonar::SonarUpdater* sonar() const { return sonar_.get(); }
+  const TimingStats& sonar_timing() const { return sonar_ms_; }
   map::Mapper* mapper() { return mapper_.get(); }
   const SystemConfig& config() const { return config_; }
   const RigCalibration& rig() const { return rig_; }
@@ -66,13 +70,14 @@ class System {
   RigCalibration rig_;
   filter::Filter filter_;
   std::unique_ptr<vision::VisualPipeline> visual_;
+  std::unique_ptr<sonar::SonarUpdater> sonar_;
   std::unique_ptr<map::Mapper> mapper_;
   bool attached_ = false;
   size_t vision_events_seen_ = 0;
   Trajectory trajectory_;
   SystemCounts counts_;
   std::vector<std::string> warnings_;
-  TimingStats imu_ms_, map_ms_;
+  TimingStats imu_ms_, map_ms_, sonar_ms_;
 };
 
 }  // namespace viso

@@ -5,6 +5,7 @@
 
 #include "viso/filter/filter_params.h"
 #include "viso/map/map_params.h"
+#include "viso/sonar/sonar_updater.h"
 #include "viso/vision/frontend_params.h"
 #include "viso/vision/msckf_updater.h"
 #include "viso/vision/visual_pipeline.h"
@@ -29,6 +30,7 @@ struct SystemConfig {
   vision::StereoFrontendParams frontend;
   vision::MsckfParams msckf;
   vision::VisionHealthParams vision_health;
+  sonar::SonarUpdaterParams sonar;
   map::MapParams map;
 
   template <class V>
@@ -38,6 +40,7 @@ struct SystemConfig {
     v.section("frontend", frontend, "stereo visual front-end");
     v.section("msckf", msckf, "MSCKF visual updater");
     v.section("vision_health", vision_health, "when the vision is declared lost");
+    v.section("sonar", sonar, "sonar front-end and updater (paper III-C)");
     v.section("map", map, "photometric dense map");
   }
 };
