@@ -21,8 +21,8 @@ SimConfig make_preset(const std::string& name) {
   }
   if (name == "tank_turbid") {
     // Suspended particles: stronger attenuation and veiling light, forward-scatter blur.
-    c.water.attenuation_per_m = {0.75, 0.42, 0.45};
-    c.water.backscatter = {0.16, 0.40, 0.36};
+    c.water.attenuation_per_m = {0.65, 0.33, 0.36};
+    c.water.backscatter = {0.12, 0.34, 0.32};
     c.water.blur_sigma_px = 1.3;
     c.sonar.spurious = 0.012;
     return c;

@@ -1,6 +1,9 @@
 // Trajectory derivatives against numerical differentiation; IMU model against integration.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <fstream>
+
+#include "viso/core/config.h"
 
 #include "viso/sim/imu_sim.h"
 #include "viso/sim/presets.h"
@@ -109,4 +112,49 @@ TEST_CASE("IMU white noise and bias random walk follow the noise densities", "[s
   const Vec3 f = seq.samples[100].accel_mps2 - seq.truth[100].bias_accel_mps2;
   const Vec3 f_expected = seq.truth[100].T_WI.R.transpose() * Vec3(0, 0, 9.81);
   CHECK((f - f_expected).norm() < 6 * c.imu.accel_noise_density * std::sqrt(c.imu.rate_hz));
+}
+
+TEST_CASE("a TUM trajectory is splined with exact derivatives and held still at the start", "[sim][trajectory]") {
+  const std::string path = "/tmp/viso_test_sim_traj.tum";
+  {
+    std::ofstream o(path);
+    o << "# t x y z qx qy qz qw\n";
+    for (int k = 0; k <= 60; ++k) {
+      const double t = 100.0 + k, a = 0.05 * k;
+      const Quat q(Eigen::AngleAxisd(a + M_PI / 2, Vec3::UnitZ()));
+      o << t << " " << 3 * std::cos(a) << " " << 3 * std::sin(a) << " " << 1.2 << " " << q.x() << " " << q.y() << " "
+        << q.z() << " " << q.w() << "\n";
+    }
+  }
+  TrajectoryParams p;
+  p.pattern = "tum";
+  p.tum_file = path;
+  const Trajectory tr(p, 50.0);
+  CHECK(tr.state(1.0).v_IinW.norm() == 0.0);
+  CHECK((tr.state(0.0).T_WI.p - Vec3(3, 0, 1.2)).norm() < 1e-9);
+  const double h = 1e-4;
+  for (double t : {4.2, 10.0, 30.5}) {
+    const TrajectoryState a = tr.state(t - h), s = tr.state(t), b = tr.state(t + h);
+    CHECK(((b.T_WI.p - a.T_WI.p) / (2 * h) - s.v_IinW).norm() < 1e-6);
+    CHECK(((b.v_IinW - a.v_IinW) / (2 * h) - s.a_IinW).norm() < 1e-5);
+    CHECK((so3_log(a.T_WI.R.transpose() * b.T_WI.R) / (2 * h) - s.omega_I).norm() < 1e-6);
+  }
+  // Well after the ramp the spline time runs at 1: the pose is the file's (s = t - still - ramp / 2).
+  const double s_file = 30.0 - p.still_s - 0.5 * p.ramp_s;
+  CHECK((tr.state(30.0).T_WI.p - Vec3(3 * std::cos(0.05 * s_file), 3 * std::sin(0.05 * s_file), 1.2)).norm() < 1e-3);
+  p.tum_file = "/nonexistent.tum";
+  CHECK_THROWS(Trajectory(p, 10.0));
+}
+
+TEST_CASE("the simulator configuration round-trips through YAML and rejects unknown keys", "[sim][config]") {
+  SimConfig c = make_preset("tank_blackout");
+  c.camera.baseline_m = 0.2;
+  const std::string path = "/tmp/viso_test_sim_cfg.yaml";
+  { std::ofstream(path) << config::dump_yaml(c); }
+  SimConfig d;  // defaults, then the file
+  config::load_yaml_file(path, d);
+  CHECK(config::dump_yaml(d) == config::dump_yaml(c));
+  { std::ofstream(path) << "camera:\n  baseline: 0.1\n"; }
+  CHECK_THROWS_AS(config::load_yaml_file(path, d), InputError);
+  CHECK_THROWS_AS(make_preset("tank_foggy"), std::invalid_argument);
 }
