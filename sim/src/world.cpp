@@ -7,9 +7,26 @@ namespace viso::sim {
 bool World::ray_cast(const Vec3& o, const Vec3& d, double t_max, SurfaceHit* hit) const {
   bool any = false;
   const Ray ray(o, d);
-  for (const auto& s : shapes_)
-    if (s->intersect(ray, t_max, hit)) t_max = hit->t, any = true;
+  for (size_t i = 0; i < shapes_.size(); ++i) {
+    const Sphere& b = spheres_[i];
+    if (!b.always) {
+      const Vec3 oc = b.c - o;
+      const double tca = oc.dot(d), d2 = oc.squaredNorm() - tca * tca;
+      if (d2 > b.r2 || tca * std::abs(tca) < -b.r2) continue;  // ray misses or sphere behind
+      if (tca > t_max && (tca - t_max) * (tca - t_max) > b.r2) continue;  // beyond the current hit
+    }
+    if (shapes_[i]->intersect(ray, t_max, hit)) t_max = hit->t, any = true;
+  }
   return any;
+}
+
+void World::add_shape(std::unique_ptr<Shape> s) {
+  Sphere b;
+  b.c = 0.5 * (s->bounds.lo + s->bounds.hi);
+  b.r2 = (0.5 * (s->bounds.hi - s->bounds.lo)).squaredNorm() * (1.0 + 1e-9) + 1e-12;
+  b.always = b.r2 > 25.0;
+  spheres_.push_back(b);
+  shapes_.push_back(std::move(s));
 }
 
 int World::add_material(const std::string& name, const MaterialSpec& spec, double texel_m) {

@@ -41,13 +41,19 @@ class World {
 
   // Building.
   int add_material(const std::string& name, const MaterialSpec& spec, double texel_m);
-  void add_shape(std::unique_ptr<Shape> s) { shapes_.push_back(std::move(s)); }
+  void add_shape(std::unique_ptr<Shape> s);
   void set_water_surface_z(double z) { surface_z_ = z; }
   void set_kind(std::string k) { kind_ = std::move(k); }
 
  private:
   std::string kind_;
   std::vector<std::unique_ptr<Shape>> shapes_;
+  struct Sphere {
+    Vec3 c;
+    double r2 = 0;
+    bool always = false;  // large shapes (tank room, lake bottom) are tested without culling
+  };
+  std::vector<Sphere> spheres_;  // bounding sphere per shape: a cheap reject before intersect()
   std::vector<Texture> textures_;
   std::vector<std::string> material_names_;
   double surface_z_ = 0.0;
