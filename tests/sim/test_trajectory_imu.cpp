@@ -158,3 +158,12 @@ TEST_CASE("the simulator configuration round-trips through YAML and rejects unkn
   CHECK_THROWS_AS(config::load_yaml_file(path, d), InputError);
   CHECK_THROWS_AS(make_preset("tank_foggy"), std::invalid_argument);
 }
+
+TEST_CASE("the example override files in config/sim load onto a preset", "[sim][config]") {
+  for (const char* f : {"tank_figure8.yaml", "tank_wall_survey.yaml"}) {
+    SimConfig c = make_preset("tank_normal");
+    config::load_yaml_file(std::string(VISO_SOURCE_DIR) + "/config/sim/" + f, c);
+    const Trajectory tr(c.trajectory, c.duration_s);
+    CHECK(tr.state(30.0).v_IinW.norm() > 0.05);
+  }
+}
