@@ -130,7 +130,9 @@ bool Heightfield::intersect(const Ray& ray, double t_max, SurfaceHit* hit) const
 void Heightfield::tessellate(double spacing_m, MeshBuilder* m) const {
   // Sub-grid of k x k per cell, split along the same diagonal so that every small triangle lies
   // in one of the ray-cast triangles: the mesh is the ray-cast surface.
-  const int k = std::max(1, static_cast<int>(std::ceil(cell_ / spacing_m - 1e-9)));
+  // Colour resolution is capped at cell / 2 so that a large lake stays a few hundred thousand
+  // triangles; the geometry is exact at any k.
+  const int k = std::clamp(static_cast<int>(std::ceil(cell_ / spacing_m - 1e-9)), 1, 2);
   const int mx = (nx_ - 1) * k + 1, my = (ny_ - 1) * k + 1;
   const int first = static_cast<int>(m->p_W.size());
   for (int j = 0; j < my; ++j)

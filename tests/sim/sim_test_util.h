@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 #include <unordered_map>
+#include <unistd.h>
 #include <vector>
 
 #include "viso/sim/presets.h"
@@ -100,7 +101,9 @@ inline SimConfig small_config(double duration_s) {
 }
 
 inline std::string temp_dir(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("viso_test_sim_" + name);
+  // One folder per process: ctest -j runs the cases of this binary in parallel processes.
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("viso_test_sim_" + name + "_" + std::to_string(static_cast<long long>(::getpid())));
   std::filesystem::remove_all(p);
   return p.string();
 }

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
+#include <unistd.h>
 
 #include "viso/core/config.h"
 
@@ -115,7 +116,7 @@ TEST_CASE("IMU white noise and bias random walk follow the noise densities", "[s
 }
 
 TEST_CASE("a TUM trajectory is splined with exact derivatives and held still at the start", "[sim][trajectory]") {
-  const std::string path = "/tmp/viso_test_sim_traj.tum";
+  const std::string path = "/tmp/viso_test_sim_traj_" + std::to_string(::getpid()) + ".tum";
   {
     std::ofstream o(path);
     o << "# t x y z qx qy qz qw\n";
@@ -149,7 +150,7 @@ TEST_CASE("a TUM trajectory is splined with exact derivatives and held still at 
 TEST_CASE("the simulator configuration round-trips through YAML and rejects unknown keys", "[sim][config]") {
   SimConfig c = make_preset("tank_blackout");
   c.camera.baseline_m = 0.2;
-  const std::string path = "/tmp/viso_test_sim_cfg.yaml";
+  const std::string path = "/tmp/viso_test_sim_cfg_" + std::to_string(::getpid()) + ".yaml";
   { std::ofstream(path) << config::dump_yaml(c); }
   SimConfig d;  // defaults, then the file
   config::load_yaml_file(path, d);
