@@ -21,16 +21,23 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The default (noisy) small tank sequence, generated once per test run.
+// Removes a temporary sequence folder when it goes out of scope.
+struct TempSeq {
+  std::string dir;
+  explicit TempSeq(std::string d) : dir(std::move(d)) {}
+  ~TempSeq() { std::error_code ec; fs::remove_all(dir, ec); }
+};
+
+// The default (noisy) small tank sequence, generated once per test process.
 const std::string& sequence_a() {
-  static const std::string dir = [] {
+  static const TempSeq seq([] {
     const std::string d = test::temp_dir("a");
     SimConfig c = test::small_config(2.0);
     c.seed = 5;
     simulate_sequence(c, d);
     return d;
-  }();
-  return dir;
+  }());
+  return seq.dir;
 }
 
 std::string read_all(const fs::path& p) {
@@ -92,7 +99,9 @@ TEST_CASE("a simulated sequence reads back through the DatasetReader", "[sim][se
 }
 
 TEST_CASE("the same seed gives identical files, another seed other noise", "[sim][sequence]") {
-  const std::string b = test::temp_dir("b"), d = test::temp_dir("d");
+  const TempSeq seq_b(test::temp_dir("b")), seq_d(test::temp_dir("d"));
+  const std::string& b = seq_b.dir;
+  const std::string& d = seq_d.dir;
   SimConfig c = test::small_config(2.0);
   c.seed = 5;
   simulate_sequence(c, b);
@@ -162,7 +171,8 @@ TEST_CASE("projecting textured world points with the true pose lands on matching
   c.water.backscatter = {0, 0, 0};
   c.water.noise_sigma = c.water.shot_noise = 0.0;
   c.trajectory.still_s = 0.0;
-  const std::string dir = test::temp_dir("clear");
+  const TempSeq seq(test::temp_dir("clear"));
+  const std::string& dir = seq.dir;
   simulate_sequence(c, dir);
   DatasetReader r(dir);
   const ColorMesh mesh = read_ply((fs::path(dir) / "world/mesh.ply").string());

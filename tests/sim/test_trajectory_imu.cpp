@@ -1,6 +1,7 @@
 // Trajectory derivatives against numerical differentiation; IMU model against integration.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <unistd.h>
 
@@ -143,6 +144,7 @@ TEST_CASE("a TUM trajectory is splined with exact derivatives and held still at 
   // Well after the ramp the spline time runs at 1: the pose is the file's (s = t - still - ramp / 2).
   const double s_file = 30.0 - p.still_s - 0.5 * p.ramp_s;
   CHECK((tr.state(30.0).T_WI.p - Vec3(3 * std::cos(0.05 * s_file), 3 * std::sin(0.05 * s_file), 1.2)).norm() < 1e-3);
+  std::remove(path.c_str());
   p.tum_file = "/nonexistent.tum";
   CHECK_THROWS(Trajectory(p, 10.0));
 }
@@ -157,6 +159,7 @@ TEST_CASE("the simulator configuration round-trips through YAML and rejects unkn
   CHECK(config::dump_yaml(d) == config::dump_yaml(c));
   { std::ofstream(path) << "camera:\n  baseline: 0.1\n"; }
   CHECK_THROWS_AS(config::load_yaml_file(path, d), InputError);
+  std::remove(path.c_str());
   CHECK_THROWS_AS(make_preset("tank_foggy"), std::invalid_argument);
 }
 
