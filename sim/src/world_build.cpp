@@ -1,5 +1,6 @@
 // The two worlds: a laboratory tank (floor, four walls, five objects) and a lake patch (uneven
 // bottom with rocks, no walls).
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -76,14 +77,20 @@ void build_lake(const WorldParams& p, World* w) {
   auto hf = std::make_unique<Heightfield>(x0, x0, cell, n, n, z, sand);
   std::mt19937 rng(static_cast<std::uint32_t>(p.world_seed) * 31u + 5u);
   std::uniform_real_distribution<double> U(0, 1);
+  // Rocks grouped by area (4 x 4 tiles of the patch) behind one bounding box per tile.
+  std::vector<ShapeGroup> tiles(16);
   for (int r = 0; r < p.lake_rocks; ++r) {
     const double x = (U(rng) - 0.5) * 0.8 * p.lake_extent_m, y = (U(rng) - 0.5) * 0.8 * p.lake_extent_m;
     const Vec3 radii(0.25 + 0.6 * U(rng), 0.2 + 0.45 * U(rng), 0.15 + 0.35 * U(rng));
     const double ground = hf->height_at(x, y);
-    w->add_shape(std::make_unique<Ellipsoid>(Vec3(x, y, ground + 0.3 * radii.z()),
-                                             rot_rpy(0.2 * (U(rng) - 0.5), 0.2 * (U(rng) - 0.5), 2 * M_PI * U(rng)),
-                                             radii, r % 2 ? rock_a : rock_b));
+    const int tx_i = std::clamp(static_cast<int>((x / p.lake_extent_m + 0.5) * 4), 0, 3);
+    const int ty_i = std::clamp(static_cast<int>((y / p.lake_extent_m + 0.5) * 4), 0, 3);
+    tiles[ty_i * 4 + tx_i].add(std::make_unique<Ellipsoid>(
+        Vec3(x, y, ground + 0.3 * radii.z()), rot_rpy(0.2 * (U(rng) - 0.5), 0.2 * (U(rng) - 0.5), 2 * M_PI * U(rng)),
+        radii, r % 2 ? rock_a : rock_b));
   }
+  for (auto& t : tiles)
+    if (!t.empty()) w->add_shape(std::make_unique<ShapeGroup>(std::move(t)));
   w->add_shape(std::move(hf));
 }
 

@@ -5,6 +5,7 @@
 // triangles for world/mesh.ply; the heightfield's triangles are the mesh's triangles.
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "viso/core/geometry.h"
@@ -93,6 +94,19 @@ class Polyhedron : public Shape {
 
  private:
   std::vector<Polygon> faces_;
+};
+
+// Several shapes behind one bounding box (e.g. the rocks of one area of the lake), so that a
+// ray far from all of them costs one box test.
+class ShapeGroup : public Shape {
+ public:
+  void add(std::unique_ptr<Shape> s);
+  bool empty() const { return children_.empty(); }
+  bool intersect(const Ray& r, double t_max, SurfaceHit* hit) const override;
+  void tessellate(double spacing_m, MeshBuilder* mesh) const override;
+
+ private:
+  std::vector<std::unique_ptr<Shape>> children_;
 };
 
 // Finite capped cylinder: centre, unit axis, radius, half length.
