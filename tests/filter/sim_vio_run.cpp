@@ -72,4 +72,33 @@ VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& f
   return out;
 }
 
+SelfInitResult run_vio_self_init(const SimFeatureWorld& world, const filter::FilterParams& fp,
+                                 const vision::MsckfParams& mp) {
+  SelfInitResult out;
+  filter::Filter f(fp, world.config().noise);
+  vision::MsckfUpdater upd(mp, world.rig());
+  const auto& imu = world.imu();
+  const auto& frames = world.frames();
+  std::size_t fi = 0;
+  const TimeNs lag = sec_to_ns(0.012);
+  bool attached = false;
+  for (const ImuSample& s : imu) {
+    f.feed_imu(s);
+    if (f.initialized() && !attached) {
+      upd.attach(f);
+      attached = true;
+      out.t_init_ns = s.t_ns;
+    }
+    while (fi < frames.size() && frames[fi].t_ns + lag <= s.t_ns) {
+      const vision::FrameTracks& fr = frames[fi++];
+      if (!attached) continue;
+      upd.process(f, fr);
+      out.t_ns.push_back(f.state().imu().t_ns);
+      out.p_est.push_back(f.state().imu().value.p_IinW);
+    }
+  }
+  out.zupts = f.zupt_count();
+  return out;
+}
+
 }  // namespace viso::test

@@ -21,4 +21,16 @@ struct VioRunResult {
 VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& fp,
                      const vision::MsckfParams& mp, unsigned seed);
 
+// The System's path without ground truth: the filter initialises itself from the IMU (static
+// initialiser), the updater is attached then, frames before that are skipped. Records the
+// estimated positions after each frame (in the filter's own world frame).
+struct SelfInitResult {
+  TimeNs t_init_ns = -1;
+  std::vector<TimeNs> t_ns;
+  std::vector<Vec3> p_est;
+  long long zupts = 0;
+};
+SelfInitResult run_vio_self_init(const SimFeatureWorld& world, const filter::FilterParams& fp,
+                                 const vision::MsckfParams& mp);
+
 }  // namespace viso::test

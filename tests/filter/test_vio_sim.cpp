@@ -65,3 +65,20 @@ TEST_CASE("simulated VIO run survives wrong matches through the gates", "[filter
   CHECK(worst < 5.0);
   CHECK(r.err_p_m.back() < 0.2);
 }
+
+TEST_CASE("a still stereo sequence initialises itself and its poses stay put", "[filter][vio][sim][init]") {
+  test::SimConfig cfg;
+  cfg.duration_s = 7.0;
+  cfg.still = true;
+  cfg.seed = 3;
+  const test::SimFeatureWorld world(cfg);
+  const test::SelfInitResult r = test::run_vio_self_init(world, filter::FilterParams(), vision::MsckfParams());
+  REQUIRE(r.t_init_ns >= 0);
+  CHECK(ns_to_sec(r.t_init_ns) < 1.1);  // during the still period, after one window
+  REQUIRE(r.p_est.size() > 100);
+  double drift = 0.0;
+  for (std::size_t k = 0; k < r.p_est.size(); ++k)
+    if (r.t_ns[k] <= r.t_ns.front() + sec_to_ns(5.0)) drift = std::max(drift, (r.p_est[k] - r.p_est.front()).norm());
+  INFO("drift over 5 s: " << drift << " m, zupts " << r.zupts);
+  CHECK(drift < 0.01);
+}
