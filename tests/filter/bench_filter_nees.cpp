@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   std::size_t T = res[0].t_s.size();
   for (const auto& r : res) T = std::min(T, r.t_s.size());
   const double lo = filter::chi2_quantile(0.025, 3 * runs) / runs, hi = filter::chi2_quantile(0.975, 3 * runs) / runs;
-  int in_p = 0, in_th = 0;
+  int in_p = 0, in_th = 0, below_p = 0, below_th = 0, above_p = 0, above_th = 0;
   double avg_p = 0, avg_th = 0;
   for (std::size_t k = 0; k < T; ++k) {
     double np = 0, nt = 0;
@@ -47,6 +47,10 @@ int main(int argc, char** argv) {
     }
     in_p += (np >= lo && np <= hi);
     in_th += (nt >= lo && nt <= hi);
+    below_p += np < lo;
+    above_p += np > hi;
+    below_th += nt < lo;
+    above_th += nt > hi;
     avg_p += np / T;
     avg_th += nt / T;
   }
@@ -59,8 +63,10 @@ int main(int argc, char** argv) {
   summary(times, &mean_ms, &p99_ms);
   summary(cpu, &mean_cpu, &p99_cpu);
   std::printf("NEES band [%.3f, %.3f] (%d runs, %zu timesteps, fej=%d)\n", lo, hi, runs, T, fp.use_fej ? 1 : 0);
-  std::printf("position:    %.1f%% of timesteps inside, time-average NEES %.2f (ideal 3)\n", 100.0 * in_p / T, avg_p);
-  std::printf("orientation: %.1f%% of timesteps inside, time-average NEES %.2f (ideal 3)\n", 100.0 * in_th / T, avg_th);
+  std::printf("position:    %.1f%% of timesteps inside (%.1f%% below, %.1f%% above), time-average NEES %.2f (ideal 3)\n",
+              100.0 * in_p / T, 100.0 * below_p / T, 100.0 * above_p / T, avg_p);
+  std::printf("orientation: %.1f%% of timesteps inside (%.1f%% below, %.1f%% above), time-average NEES %.2f (ideal 3)\n",
+              100.0 * in_th / T, 100.0 * below_th / T, 100.0 * above_th / T, avg_th);
   std::printf("MSCKF update per frame (clone + update + marginalise): wall mean %.3f ms, p99 %.3f ms; "
               "thread CPU mean %.3f ms, p99 %.3f ms (%zu frames)\n", mean_ms, p99_ms, mean_cpu, p99_cpu, times.size());
   return 0;

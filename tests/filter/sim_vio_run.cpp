@@ -68,6 +68,7 @@ VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& f
     }
   }
   out.td_est_s = upd.time_offset_s();
+  out.zupts = f.zupt_count();
   out.stats = upd.stats();
   return out;
 }

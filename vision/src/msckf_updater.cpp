@@ -123,7 +123,11 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
     ncols += b->size();
   }
   const double sigma = params_.sigma_px / rig_.fu0;
-  filter::NormalAccumulator acc(blocks, sigma * sigma);
+  // Rows of all accepted features, stacked, then compressed by Householder QR (numerically stable;
+  // the normal-equation NormalAccumulator is cheaper but squares the condition number).
+  std::vector<Eigen::MatrixXd> Hs;
+  std::vector<Eigen::VectorXd> rs;
+  int total_rows = 0;
   const bool use_fej = f.params().use_fej;
   Eigen::MatrixXd H;
   for (std::uint64_t id : ids) {
@@ -171,10 +175,20 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
       H.middleCols(col.at(b), b->size()) = one.H.middleCols(c, b->size());
       c += b->size();
     }
-    acc.add(H, one.r);
+    total_rows += one.rows();
+    Hs.push_back(H);
+    rs.push_back(std::move(one.r));
   }
-  stats_.rows += acc.rows_added();
-  *stacked = acc.compressed();
+  stacked->blocks = blocks;
+  stacked->noise_var = sigma * sigma;
+  stacked->H.resize(total_rows, ncols);
+  stacked->r.resize(total_rows);
+  for (std::size_t k = 0, row = 0; k < Hs.size(); row += Hs[k].rows(), ++k) {
+    stacked->H.middleRows(row, Hs[k].rows()) = Hs[k];
+    stacked->r.segment(row, rs[k].size()) = rs[k];
+  }
+  stats_.rows += total_rows;
+  filter::compress(*stacked);
 }
 
 filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks& frame) {

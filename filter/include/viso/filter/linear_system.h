@@ -41,7 +41,7 @@ class NormalAccumulator {
   // Adds rows (H over the same blocks, in the same column layout).
   void add(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& r);
   int rows_added() const { return rows_; }
-  LinearSystem compressed(double rel_tol = 1e-12) const;
+  LinearSystem compressed(double rel_tol = 1e-9) const;
 
  private:
   std::vector<const StateBlock*> blocks_;

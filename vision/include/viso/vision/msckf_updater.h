@@ -4,7 +4,7 @@
 // features whose track ended (lost_ids) or that reach the oldest clone of a full window:
 // stereo-aided multi-view triangulation, Jacobians w.r.t. clones and camera-IMU extrinsics,
 // left-nullspace projection of the feature, per-feature chi-square gate, stacking, QR
-// compression (normal equations + pivoted LDLT, filter::NormalAccumulator), one EKF update; then the oldest clone is marginalised.
+// QR compression (Householder), one EKF update; then the oldest clone is marginalised.
 // Online calibration: T_IC0, T_IC1 (PoseBlocks "T_IC0"/"T_IC1") and t_d (VectorBlock
 // "t_d_cam", t_imu = t_cam + t_d) are state blocks when enabled; t_d enters through the clones'
 // cross-covariance (Filter::augment_clone).
