@@ -179,11 +179,9 @@ void Filter::try_zupt() {
   const Vec3 am = sa / n, gm = sg / n;
   const double a_std = (sa2 / n - am.cwiseProduct(am)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
   const double g_std = (sg2 / n - gm.cwiseProduct(gm)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
-  // Thresholds never below 3x the per-sample white-noise std of this IMU (sigma / sqrt(dt)).
-  const double rate_hz = (n - 1) / z.window_s;
-  const double a_thr = std::max(z.max_accel_std, 3.0 * noise_.accelerometer_noise_density * std::sqrt(rate_hz));
-  const double g_thr = std::max(z.max_gyro_std, 3.0 * noise_.gyroscope_noise_density * std::sqrt(rate_hz));
-  if (a_std > a_thr || g_std > g_thr) return;
+  // Fixed thresholds: an IMU-only detector cannot tell slow smooth motion from standing still, so
+  // they stay tight (a noisy IMU then simply gets fewer ZUPTs; the chi2 gate guards the rest).
+  if (a_std > z.max_accel_std || g_std > z.max_gyro_std) return;
   if (!propagate_to(t_upd)) return;
   last_zupt_ns_ = t_upd;
   // Measurement v_IinW = 0: H = [0 0 I 0 0], r = 0 - v.

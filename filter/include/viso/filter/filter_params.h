@@ -54,8 +54,8 @@ struct ZuptParams {
   void visit(V& v) {
     v("enabled", enabled, "apply zero-velocity updates when still");
     v("window_s", window_s, "detection window, s");
-    v("max_accel_std", max_accel_std, "still if accel std per axis below (or 3x the white-noise std), m/s^2");
-    v("max_gyro_std", max_gyro_std, "still if gyro std per axis below (or 3x the white-noise std), rad/s");
+    v("max_accel_std", max_accel_std, "still if accel std per axis below, m/s^2");
+    v("max_gyro_std", max_gyro_std, "still if gyro std per axis below, rad/s");
     v("sigma_velocity_mps", sigma_velocity_mps, "measurement sigma of v = 0");
     v("rate_hz", rate_hz, "maximum update rate, Hz");
     v("chi2_probability", chi2_probability, "gate probability");
