@@ -1,5 +1,5 @@
 // Monte-Carlo NEES and timing benchmark of the VIO filter on the feature-level synthetic world:
-//   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30]
+//   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.95]
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
 // the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame.
 #include <algorithm>
@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   filter::FilterParams fp;
   if (argc > 3) fp.use_fej = std::atoi(argv[3]) != 0;
   vision::MsckfParams mp;
+  if (argc > 4) mp.chi2_probability = std::atof(argv[4]);
   std::vector<test::VioRunResult> res;
   std::vector<double> times, cpu;
   for (int s = 0; s < runs; ++s) {
