@@ -49,6 +49,7 @@ VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& f
       const vision::FrameTracks& fr = frames[fi++];
       upd.process(f, fr);
       out.update_ms.push_back(upd.last_update_ms());
+      out.update_cpu_ms.push_back(upd.last_update_cpu_ms());
       // Truth at the state's time (the newest clone, t_cam + t_d estimate).
       const filter::ImuBlock& ib = f.state().imu();
       Mat3 R;
@@ -67,7 +68,37 @@ VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& f
     }
   }
   out.td_est_s = upd.time_offset_s();
+  out.zupts = f.zupt_count();
   out.stats = upd.stats();
+  return out;
+}
+
+SelfInitResult run_vio_self_init(const SimFeatureWorld& world, const filter::FilterParams& fp,
+                                 const vision::MsckfParams& mp) {
+  SelfInitResult out;
+  filter::Filter f(fp, world.config().noise);
+  vision::MsckfUpdater upd(mp, world.rig());
+  const auto& imu = world.imu();
+  const auto& frames = world.frames();
+  std::size_t fi = 0;
+  const TimeNs lag = sec_to_ns(0.012);
+  bool attached = false;
+  for (const ImuSample& s : imu) {
+    f.feed_imu(s);
+    if (f.initialized() && !attached) {
+      upd.attach(f);
+      attached = true;
+      out.t_init_ns = s.t_ns;
+    }
+    while (fi < frames.size() && frames[fi].t_ns + lag <= s.t_ns) {
+      const vision::FrameTracks& fr = frames[fi++];
+      if (!attached) continue;
+      upd.process(f, fr);
+      out.t_ns.push_back(f.state().imu().t_ns);
+      out.p_est.push_back(f.state().imu().value.p_IinW);
+    }
+  }
+  out.zupts = f.zupt_count();
   return out;
 }
 
