@@ -1,5 +1,7 @@
 #include "viso/filter/filter.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "viso/filter/chi2.h"
@@ -177,6 +179,8 @@ void Filter::try_zupt() {
   const Vec3 am = sa / n, gm = sg / n;
   const double a_std = (sa2 / n - am.cwiseProduct(am)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
   const double g_std = (sg2 / n - gm.cwiseProduct(gm)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
+  // Fixed thresholds: an IMU-only detector cannot tell slow smooth motion from standing still, so
+  // they stay tight (a noisy IMU then simply gets fewer ZUPTs; the chi2 gate guards the rest).
   if (a_std > z.max_accel_std || g_std > z.max_gyro_std) return;
   if (!propagate_to(t_upd)) return;
   last_zupt_ns_ = t_upd;
