@@ -18,5 +18,6 @@ void register_calib(CLI::App& app, ExitCode& rc);
 void register_demo(CLI::App& app, ExitCode& rc);
 void register_bench(CLI::App& app, ExitCode& rc);
 void register_config(CLI::App& app, ExitCode& rc);
+void register_map(CLI::App& app, ExitCode& rc);
 
 }  // namespace viso::cli
