@@ -1,0 +1,102 @@
+// End to end: a short simulated tank sequence through the whole System (run_sequence), in each
+// mode, checked against the simulator's ground truth. Bounds are loose multiples of what the
+// noise allows over 12 s; a broken frame convention, a wrong extrinsic or a diverging filter
+// breaks them by orders of magnitude.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "viso/core/config.h"
+#include "viso/sim/presets.h"
+#include "viso/sim/simulate.h"
+#include "viso/tools/run.h"
+#include "viso/tools/system_config.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string& short_sequence() {
+  static const std::string dir = [] {
+    const fs::path d = fs::temp_directory_path() / "viso_test_pipeline_seq";
+    if (!fs::exists(d / "world" / "truth.yaml")) {
+      fs::remove_all(d);
+      viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+      c.duration_s = 12.0;
+      c.seed = 11;
+      viso::sim::simulate_sequence(c, d.string());
+    }
+    return d.string();
+  }();
+  return dir;
+}
+
+viso::RunResult run_mode(const std::string& mode) {
+  viso::RunOptions o;
+  o.sequence = short_sequence();
+  o.out_dir = (fs::temp_directory_path() / ("viso_test_pipeline_" + mode)).string();
+  o.config.run.mode = mode;
+  o.config.run.build_map = mode == "viso";
+  o.plots = false;
+  return viso::run_sequence(o);
+}
+
+}  // namespace
+
+TEST_CASE("VIO on a short simulated tank sequence tracks the ground truth", "[pipeline]") {
+  const viso::RunResult r = run_mode("vio");
+  REQUIRE(r.accuracy);
+  INFO("VIO: " << r.accuracy->ate.trans.rmse << " m, " << r.accuracy->ate.rot.rmse << " deg over " << r.path_length_m << " m");
+  CHECK(r.path_length_m > 1.0);
+  CHECK(r.accuracy->ate.trans.rmse < 0.10);
+  CHECK(r.accuracy->ate.rot.rmse < 2.0);
+  CHECK(r.poses > 150);
+  // The filter's own uncertainty must cover its error (NEES of position, 3 DoF).
+  REQUIRE(r.accuracy->nees);
+  CHECK(r.accuracy->nees->mean_pos < 30.0);
+  for (const char* f : {"trajectory.txt", "trajectory_imu.txt", "calibration.yaml", "report.json", "report.md"})
+    CHECK(fs::exists(fs::path(fs::temp_directory_path() / "viso_test_pipeline_vio") / f));
+}
+
+TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
+  const viso::RunResult sio = run_mode("sio");
+  REQUIRE(sio.accuracy);
+  INFO("SIO: " << sio.accuracy->ate.trans.rmse << " m, " << sio.accuracy->ate.rot.rmse << " deg");
+  CHECK(sio.accuracy->ate.trans.rmse < 0.15);
+  const viso::RunResult viso = run_mode("viso");
+  REQUIRE(viso.accuracy);
+  INFO("VISO: " << viso.accuracy->ate.trans.rmse << " m, " << viso.accuracy->ate.rot.rmse << " deg");
+  CHECK(viso.accuracy->ate.trans.rmse < 0.10);
+  REQUIRE(viso.map_metrics);
+  INFO("map: " << viso.map_metrics->accuracy_mean_m << " m mean, completeness " << viso.map_metrics->completeness);
+  CHECK(viso.map_metrics->accuracy_mean_m < 0.15);
+  CHECK(viso.map_metrics->completeness > 0.5);
+  const fs::path out = fs::temp_directory_path() / "viso_test_pipeline_viso";
+  for (const char* f : {"map.ot", "map_cloud.ply", "map_mesh.ply"}) CHECK(fs::exists(out / f));
+  std::ifstream in(out / "report.json");
+  const auto j = nlohmann::json::parse(in);
+  CHECK(j["counts"]["sonar_updates"].get<long long>() > 20);
+  CHECK(j["counts"]["visual_updates"].get<long long>() > 100);
+}
+
+TEST_CASE("config/default.yaml is the dump of the defaults and loads back", "[config]") {
+  const std::string path = std::string(VISO_SOURCE_DIR) + "/config/default.yaml";
+  std::ifstream in(path);
+  REQUIRE(in.good());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  // The file is `viso config` output: one comment line, then the dump.
+  const std::string body = text.substr(text.find('\n') + 1);
+  CHECK(body == viso::config::dump_yaml(viso::SystemConfig{}));
+  CHECK_NOTHROW(viso::load_system_config(path));
+}
+
+TEST_CASE("a config with an unknown key or a bad mode is refused by name", "[config]") {
+  const fs::path p = fs::temp_directory_path() / "viso_bad_config.yaml";
+  std::ofstream(p) << "run:\n  mode: vios\n";
+  CHECK_THROWS_WITH(viso::load_system_config(p.string()), Catch::Contains("key 'run.mode'"));
+  std::ofstream(p) << "msckf:\n  max_clone: 3\n";
+  CHECK_THROWS_WITH(viso::load_system_config(p.string()), Catch::Contains("unknown key 'msckf.max_clone'"));
+}
