@@ -197,6 +197,7 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     r.timings.push_back({"visual_update", v->update_timing()});
   }
   if (sys.sonar()) r.timings.push_back({"sonar", sys.sonar_timing()});
+  if (sys.calibration()) r.timings.push_back({"calibration", sys.calib_timing()});
   if (sys.mapper()) r.timings.push_back({"map", sys.map_timing()});
   for (const auto& w : sys.warnings()) warnings.push_back(w);
 
@@ -234,6 +235,9 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     }
     cal.sensors.push_back(e);
   }
+  if (const auto* c = sys.calibration(); c && sys.visual())  // start-up sonar-camera calibration
+    fill_sonar_camera(*c, sys.filter(), sys.visual()->msckf().T_IC(0), sys.sonar(),
+                      traj.empty() ? 0 : traj.poses.back().t_ns, &cal);
   write_calibration_yaml((out / "calibration.yaml").string(), cal);
   r.outputs.push_back("calibration.yaml");
 

@@ -1,5 +1,6 @@
 #include "viso/tools/system.h"
 
+#include <cmath>
 #include <cstdio>
 
 #include "viso/core/csv.h"
@@ -18,8 +19,14 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
   }
   if (use_sonar) {
     if (!rig_.sonar0) throw InputError("mode '" + mode + "' needs a sonar (sonar0), which this sequence lacks");
-    const Pose T_ISo = rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
-    sonar_ = std::make_unique<sonar::SonarUpdater>(T_ISo, config_.sonar);
+    if (!config_.calib.sonar_extrinsic_known) {
+      // Calibrated at start-up; sonar0/sensor.yaml's T_BS is not used.
+      if (!use_camera) throw InputError("mode '" + mode + "': an unknown sonar extrinsic (calib.sonar_extrinsic_known: false) needs the camera (mode viso)");
+      calib_ = std::make_unique<CalibrationRunner>(config_.calib, sonar::SonarOdometryParams{});
+    } else {
+      const Pose T_ISo = rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
+      sonar_ = std::make_unique<sonar::SonarUpdater>(T_ISo, config_.sonar);
+    }
   }
   if (config_.run.build_map && rig_.sonar0)
     mapper_ = std::make_unique<map::Mapper>(config_.map, rig_.cam0 ? rig_.cam0->camera : std::nullopt);
@@ -74,6 +81,9 @@ void System::on_frame(const StereoFrame& f) {
     warn(buf);
   }
   if (!filter_.initialized()) return;
+  if (calib_ && !calib_->done())
+    calib_->on_frame(f.t_ns, filter_.state().imu().value.T_WI() * visual_->msckf().T_IC(0),
+                     visual_->msckf().last_p_FinW(), f.left);
   record_pose(f.t_ns);
   if (mapper_) {
     const Pose T_WC = filter_.state().imu().value.T_WI() * visual_->msckf().T_IC(0);
@@ -85,6 +95,18 @@ void System::on_scan(const SonarScan& s) {
   ++counts_.scans;
   if (!filter_.initialized()) {
     ++counts_.scans_before_init;
+    return;
+  }
+  if (calib_ && !sonar_) {
+    // Calibrating: the scan feeds the calibration only (no map with an unknown extrinsic).
+    if (calib_->done() || !filter_.propagate_to(s.t_ns)) return;
+    const Pose T_WC0 = filter_.state().imu().value.T_WI() * visual_->msckf().T_IC(0);
+    bool finished;
+    {
+      ScopedTimer t(&calib_ms_);
+      finished = calib_->on_scan(s, T_WC0);
+    }
+    if (finished) start_sonar_from_calibration();
     return;
   }
   if (sonar_) {
@@ -107,6 +129,29 @@ void System::on_scan(const SonarScan& s) {
     const Pose T_WSo = filter_.state().imu().value.T_WI() * T_ISo;
     mapper_->add_scan(s, T_WSo);
   }
+}
+
+void System::start_sonar_from_calibration() {
+  const calib::ExtrinsicPrior prior = calib_->prior();
+  char buf[256];
+  if (prior.source.empty()) {
+    std::snprintf(buf, sizeof(buf), "t = %.3f s: sonar-camera calibration ended without a result (%s); sonar not used",
+                  ns_to_sec(calib_->done_t_ns()), calib_->session().status().c_str());
+    warn(buf);
+    return;
+  }
+  // Hand-over: T_ISo = T_IC0 T_C0So with T_IC0 fixed, so the right-perturbation covariance of
+  // T_C0So is that of T_ISo; the updater's isotropic prior takes the largest sigma of each part.
+  const Mat6& C = prior.covariance;
+  sonar::SonarUpdaterParams p = config_.sonar;
+  p.extrinsic_sigma_m = std::sqrt(C.topLeftCorner<3, 3>().diagonal().maxCoeff());
+  p.extrinsic_sigma_rad = std::sqrt(C.bottomRightCorner<3, 3>().diagonal().maxCoeff());
+  sonar_ = std::make_unique<sonar::SonarUpdater>(visual_->msckf().T_IC(0) * prior.T_CSo, p);
+  sonar_->attach(filter_);
+  std::snprintf(buf, sizeof(buf), "t = %.3f s: sonar-camera calibration done (%s, %s); sonar updater seeded (sigma %.2f deg, %.1f cm)",
+                ns_to_sec(calib_->done_t_ns()), prior.source.c_str(), calib_->session().status().c_str(),
+                p.extrinsic_sigma_rad * 180.0 / M_PI, 100.0 * p.extrinsic_sigma_m);
+  warn(buf);
 }
 
 void System::record_pose(TimeNs t_ns) {

@@ -176,6 +176,7 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
       c += b->size();
     }
     total_rows += one.rows();
+    last_p_FinW_.push_back(p_FinW);
     Hs.push_back(H);
     rs.push_back(std::move(one.r));
   }
@@ -196,6 +197,7 @@ filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks&
   timespec cpu0{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
   filter::UpdateResult result;
+  last_p_FinW_.clear();
   // Clone key: the camera stamp; when t_d is not estimated, the fixed offset shifts it.
   const TimeNs key = td_ ? frame.t_ns : frame.t_ns + static_cast<TimeNs>(std::llround(rig_.time_offset_s * 1e9));
   if (!f.augment_clone(key, "cam", td_)) {

@@ -99,6 +99,8 @@ struct SessionParams {
   int refined_max_solves = 12;            // the stage ends after this many solves regardless
   double prior_min_sigma_rotation_deg = 0.2;   // floor added to the hand-over covariance
   double prior_min_sigma_translation_m = 0.005;
+  double landmark_window_s = 20.0;  // camera landmarks older than this are dropped
+  int max_landmarks = 8000;         // newest landmarks kept for the refined stage
 
   template <class V>
   void visit(V& v) {
@@ -111,16 +113,23 @@ struct SessionParams {
     v("refined_max_solves", refined_max_solves, "refined solves before the stage ends");
     v("prior_min_sigma_rotation_deg", prior_min_sigma_rotation_deg, "hand-over floor [deg]");
     v("prior_min_sigma_translation_m", prior_min_sigma_translation_m, "hand-over floor [m]");
+    v("landmark_window_s", landmark_window_s, "age limit of camera landmarks [s]");
+    v("max_landmarks", max_landmarks, "newest camera landmarks kept");
   }
 };
 
 struct CalibParams {
+  // false: `viso run --mode viso` calibrates T_C0So at start-up (sonar0/sensor.yaml's T_BS is
+  // ignored) and seeds the filter's online extrinsic with the result.
+  bool sonar_extrinsic_known = true;
   HandEyeParams coarse;
   RefineParams refined;
   SessionParams session;
 
   template <class V>
   void visit(V& v) {
+    v("sonar_extrinsic_known", sonar_extrinsic_known,
+      "false: calibrate the sonar-camera extrinsic at start-up (viso mode)");
     v.section("coarse", coarse, "hand-eye stage");
     v.section("refined", refined, "landmark registration stage");
     v.section("session", session, "staging and hand-over to the filter");

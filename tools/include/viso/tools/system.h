@@ -15,6 +15,7 @@
 #include "viso/core/trajectory_io.h"
 #include "viso/filter/filter.h"
 #include "viso/map/mapper.h"
+#include "viso/tools/calibration_runner.h"
 #include "viso/tools/system_config.h"
 #include "viso/sonar/sonar_updater.h"
 #include "viso/vision/visual_pipeline.h"
@@ -56,14 +57,20 @@ class System {
   map::Mapper* mapper() { return mapper_.get(); }
   const SystemConfig& config() const { return config_; }
   const RigCalibration& rig() const { return rig_; }
+  // Start-up sonar-camera calibration (config calib.sonar_extrinsic_known = false, viso mode):
+  // null otherwise. The sonar updater is created once it is done, seeded with its prior.
+  const CalibrationRunner* calibration() const { return calib_.get(); }
+  CalibrationRunner* calibration() { return calib_.get(); }
   const TimingStats& imu_timing() const { return imu_ms_; }
   const TimingStats& map_timing() const { return map_ms_; }
+  const TimingStats& calib_timing() const { return calib_ms_; }
 
  private:
   void on_imu(const ImuSample& s);
   void on_frame(const StereoFrame& f);
   void on_scan(const SonarScan& s);
   void record_pose(TimeNs t_ns);
+  void start_sonar_from_calibration();
   void warn(const std::string& w) { warnings_.push_back(w); }
 
   SystemConfig config_;
@@ -72,12 +79,13 @@ class System {
   std::unique_ptr<vision::VisualPipeline> visual_;
   std::unique_ptr<sonar::SonarUpdater> sonar_;
   std::unique_ptr<map::Mapper> mapper_;
+  std::unique_ptr<CalibrationRunner> calib_;
   bool attached_ = false;
   size_t vision_events_seen_ = 0;
   Trajectory trajectory_;
   SystemCounts counts_;
   std::vector<std::string> warnings_;
-  TimingStats imu_ms_, map_ms_, sonar_ms_;
+  TimingStats imu_ms_, map_ms_, sonar_ms_, calib_ms_;
 };
 
 }  // namespace viso

@@ -3,6 +3,7 @@
 // (`viso config --dump`), and a test checks that the file and the defaults agree.
 #include <string>
 
+#include "viso/calib/calib_params.h"
 #include "viso/filter/filter_params.h"
 #include "viso/map/map_params.h"
 #include "viso/sonar/sonar_updater.h"
@@ -32,6 +33,7 @@ struct SystemConfig {
   vision::VisionHealthParams vision_health;
   sonar::SonarUpdaterParams sonar;
   map::MapParams map;
+  calib::CalibParams calib;
 
   template <class V>
   void visit(V& v) {
@@ -42,6 +44,7 @@ struct SystemConfig {
     v.section("vision_health", vision_health, "when the vision is declared lost");
     v.section("sonar", sonar, "sonar front-end and updater (paper III-C)");
     v.section("map", map, "photometric dense map");
+    v.section("calib", calib, "sonar-camera calibration (paper III-B)");
   }
 };
 

@@ -101,6 +101,9 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   double last_update_ms() const { return last_update_ms_; }
   double last_update_cpu_ms() const { return last_update_cpu_ms_; }
   std::size_t num_tracked_features() const { return tracks_.size(); }
+  // Features triangulated and accepted (chi-square gate passed) by the last process() call, in
+  // the world frame (landmarks for the sonar-camera calibration's refined stage).
+  const std::vector<Vec3>& last_p_FinW() const { return last_p_FinW_; }
 
  private:
   void use_features(filter::Filter& f, const std::vector<std::uint64_t>& ids,
@@ -113,6 +116,7 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   filter::Chi2Table chi2_;
   std::unordered_map<std::uint64_t, std::vector<MsckfObservation>> tracks_;
   double last_update_ms_ = 0.0;
+  std::vector<Vec3> last_p_FinW_;
   double last_update_cpu_ms_ = 0.0;
   std::unordered_map<TimeNs, filter::CloneBlock*> clone_index_;  // window by camera stamp
 };
