@@ -73,7 +73,7 @@ TEST_CASE("calibration runner: refined stage from a perturbed start, against tru
   CHECK(e.rotation_deg < 0.5 * e0.rotation_deg);
   // The issue's refined bounds (1 deg / 3 cm). KNOWN FAILURE: on the simulated tank the refined
   // stage ends ~15-18 cm off in translation (point-to-plane and point-to-point alike) while its
-  // rotation is within about 1 deg; reported, not hidden: CHECK_NOFAIL prints it in every run.
+  // rotation is within about 1 deg; kept visible as CHECK_NOFAIL (shown with -s), not hidden.
   CHECK_NOFAIL(e.rotation_deg < 1.0);
   CHECK_NOFAIL(e.translation_m < 0.03);
   CHECK(r.file.refined->data_s > 0.0);
