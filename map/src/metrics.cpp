@@ -1,6 +1,7 @@
 #include "viso/map/metrics.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <nanoflann.hpp>
 #include <random>
@@ -18,6 +19,23 @@ struct VoxelCloud {
   bool kdtree_get_bbox(B&) const { return false; }
 };
 using VoxelTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, VoxelCloud>, VoxelCloud, 3>;
+
+// Per channel: least-squares c_true ~ a c_map + b, then the mean absolute error after it.
+void affine_colour_fit(const std::vector<std::array<float, 6>>& pairs, MapMetrics* m) {
+  const double n = static_cast<double>(pairs.size());
+  double err = 0;
+  for (int ch = 0; ch < 3; ++ch) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (const auto& p : pairs) sx += p[ch], sy += p[3 + ch], sxx += double(p[ch]) * p[ch], sxy += double(p[ch]) * p[3 + ch];
+    m->mean_map_rgb[ch] = sx / n;
+    m->mean_true_rgb[ch] = sy / n;
+    const double var = sxx / n - (sx / n) * (sx / n);
+    const double a = var > 1e-9 ? (sxy / n - (sx / n) * (sy / n)) / var : 0.0;
+    const double b = sy / n - a * sx / n;
+    for (const auto& p : pairs) err += std::abs(a * p[ch] + b - p[3 + ch]);
+  }
+  m->colour_error_affine = err / (3.0 * n);
+}
 
 }  // namespace
 
@@ -64,6 +82,7 @@ MapMetrics compute_metrics(const std::vector<MapVoxel>& voxels, const TriangleMe
   std::vector<double> dist;
   dist.reserve(voxels.size());
   double colour_sum = 0;
+  std::vector<std::array<float, 6>> colour_pairs;  // map rgb, true rgb
   for (const MapVoxel& v : voxels) {
     const SurfaceHit hit = grid.nearest(v.point_W.cast<double>());
     if (hit.face < 0) continue;
@@ -71,6 +90,7 @@ MapMetrics compute_metrics(const std::vector<MapVoxel>& voxels, const TriangleMe
     if (v.from_camera && gt.colours.size() == gt.vertices.size()) {
       const Eigen::Vector3d c = grid.colour_at(hit);
       colour_sum += (std::abs(v.rgb[0] - c.x()) + std::abs(v.rgb[1] - c.y()) + std::abs(v.rgb[2] - c.z())) / 3.0;
+      colour_pairs.push_back({float(v.rgb[0]), float(v.rgb[1]), float(v.rgb[2]), float(c.x()), float(c.y()), float(c.z())});
       ++m.coloured_points;
     }
   }
@@ -83,7 +103,10 @@ MapMetrics compute_metrics(const std::vector<MapVoxel>& voxels, const TriangleMe
     m.accuracy_median_m = dist[mid];
     if (dist.size() % 2 == 0) m.accuracy_median_m = 0.5 * (m.accuracy_median_m + *std::max_element(dist.begin(), dist.begin() + mid));
   }
-  if (m.coloured_points) m.colour_error_mean = colour_sum / m.coloured_points;
+  if (m.coloured_points) {
+    m.colour_error_mean = colour_sum / m.coloured_points;
+    affine_colour_fit(colour_pairs, &m);
+  }
 
   const std::vector<Eigen::Vector3d> samples = sample_surface(gt, params.sample_spacing_m, params.seed);
   m.gt_samples = static_cast<int>(samples.size());

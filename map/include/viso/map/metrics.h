@@ -14,6 +14,11 @@
 //               beams swept past is inside the region and counts as missing.
 // colour error: mean absolute difference, per channel on 0..255, between a voxel's colour and the
 //               true colour at its nearest surface point, over camera-coloured voxels.
+//               The true colour is the surface albedo; camera colours carry the water (attenuation
+//               per channel, veiling light) and the camera's exposure and gamma, so a part of the
+//               error is a global colour cast. As a diagnostic (not a correction of the map), the
+//               error is also given after the best per-channel affine map c_true ~ a c_map + b
+//               (least squares over the same voxels), with the per-channel means of both sides.
 #include <functional>
 #include <string>
 #include <vector>
@@ -38,6 +43,9 @@ struct MapMetrics {
   double completeness = 0.0; // share of observed samples near the map, 0..1
   int coloured_points = 0;   // camera-coloured voxels used for the colour error
   double colour_error_mean = 0.0;  // 0..255
+  double colour_error_affine = 0.0;  // the same after the per-channel affine fit (diagnostic)
+  double mean_map_rgb[3] = {0, 0, 0};   // camera-coloured voxels, 0..255
+  double mean_true_rgb[3] = {0, 0, 0};  // their true colours
 };
 
 // Uniform random samples on the mesh surface (count per triangle ~ area / spacing^2).
