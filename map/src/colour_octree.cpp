@@ -1,5 +1,7 @@
 #include "viso/map/colour_octree.h"
 
+#include <unordered_set>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -156,7 +158,22 @@ std::vector<MapVoxel> ColourOctree::occupied_voxels() const {
           out.push_back(v);
         }
   }
-  return out;
+  if (params_.min_occupied_neighbours <= 0) return out;
+  // Outlier filter: a voxel with fewer than min_occupied_neighbours occupied voxels among its 26
+  // neighbours is an isolated return (water-column echo, multipath), not surface.
+  std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash> occupied(2 * out.size());
+  for (const auto& v : out) occupied.insert(v.key);
+  std::vector<MapVoxel> kept;
+  kept.reserve(out.size());
+  for (const auto& v : out) {
+    int n = 0;
+    for (int dx = -1; dx <= 1 && n < params_.min_occupied_neighbours; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          if ((dx || dy || dz) && occupied.count(octomap::OcTreeKey(v.key[0] + dx, v.key[1] + dy, v.key[2] + dz))) ++n;
+    if (n >= params_.min_occupied_neighbours) kept.push_back(v);
+  }
+  return kept;
 }
 
 bool ColourOctree::is_known(const Eigen::Vector3f& p_W) const {

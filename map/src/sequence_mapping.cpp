@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
 namespace viso::map {
@@ -35,6 +36,20 @@ SequenceMapStats map_sequence(DatasetReader& reader, const PoseTimeline& T_WI, M
   const Pose T_ISo = T_IB * rig.sonar0->T_BS;
   const std::optional<Pose> T_IC = rig.cam0 ? std::optional<Pose>(T_IB * rig.cam0->T_BS) : std::nullopt;
   const size_t n_scans = reader.sonar_index().size();
+  // The mapper colours a scan with the newest image at or before it (the stream is in time
+  // order), so only those images need decoding: about one in four at 20 Hz camera, 5 Hz sonar.
+  std::vector<TimeNs> wanted;  // sensor-clock stamps of the images to decode, sorted
+  if (rig.cam0) {
+    std::vector<TimeNs> cam;
+    for (const auto& r : reader.cam0_index()) cam.push_back(r.t_ns + rig.cam0->time_offset_ns);
+    std::sort(cam.begin(), cam.end());
+    for (const auto& r : reader.sonar_index()) {
+      const TimeNs t = r.t_ns + rig.sonar0->time_offset_ns;
+      auto it = std::upper_bound(cam.begin(), cam.end(), t);
+      if (it != cam.begin()) wanted.push_back(*(it - 1) - rig.cam0->time_offset_ns);
+    }
+    std::sort(wanted.begin(), wanted.end());
+  }
   const auto wall0 = std::chrono::steady_clock::now();
   SequenceMapStats st;
   TimeNs first_scan = -1, last_scan = -1;
@@ -42,12 +57,15 @@ SequenceMapStats map_sequence(DatasetReader& reader, const PoseTimeline& T_WI, M
   while (reader.next(&m)) {
     if (auto* f = std::get_if<StereoFrame>(&m)) {
       ++st.images;
-      if (!T_IC || f->left.empty()) continue;
+      if (!T_IC || !std::binary_search(wanted.begin(), wanted.end(), f->t_ns)) continue;
       const TimeNs t = f->t_ns + rig.cam0->time_offset_ns;
-      if (const auto T = T_WI.at(t)) {
-        mapper.add_image(t, f->left, *T * *T_IC);
-        ++st.images_used;
-      }
+      const auto T = T_WI.at(t);
+      if (!T) continue;
+      cv::Mat left = f->left;
+      if (left.empty() && !f->left_path.empty()) left = cv::imread(f->left_path, cv::IMREAD_COLOR);
+      if (left.empty()) continue;
+      mapper.add_image(t, left, *T * *T_IC);
+      ++st.images_used;
     } else if (auto* s = std::get_if<SonarScan>(&m)) {
       ++st.scans;
       s->t_ns += rig.sonar0->time_offset_ns;

@@ -82,7 +82,7 @@ TEST_CASE("sequence mapping with ground-truth poses: offsets and extrinsics appl
     std::mt19937 rng(3);
     for (int i = 0; i < 10; ++i) {
       const TimeNs t_imu = kT0 + 3'000'000 + i * 200'000'000;  // between ground-truth rows
-      const TimeNs t_img = t_imu + 15'000'000;
+      const TimeNs t_img = t_imu - 15'000'000;  // the newest image before the scan colours it
       const cv::Mat img = test::render_image(scene, T_WI_at(t_img) * T_BC(), K);
       w.add_stereo(t_img, img, img);
       SonarScan s = test::simulate_scan(scene, T_WI_at(t_imu) * T_BSo(), geo, 0.005, &rng);
@@ -92,6 +92,7 @@ TEST_CASE("sequence mapping with ground-truth poses: offsets and extrinsics appl
   }
   DatasetReaderOptions ro;
   ro.use_imu = false;
+  ro.load_images = false;  // as `viso map`: map_sequence decodes the images it uses
   DatasetReader reader(dir.string(), ro);
   std::vector<StampedPose> gt;
   for (const auto& g : reader.ground_truth()) gt.push_back({g.t_ns, g.T_WI});

@@ -64,6 +64,7 @@ int run_map(const MapArgs& a) {
   std::vector<std::string> warnings;
   DatasetReaderOptions ro;
   ro.use_imu = false;
+  ro.load_images = false;  // map_sequence decodes only the left images it uses
   ro.sonar_recording_loader = sonar::load_sonar_recording;
   DatasetReader reader(a.seq, ro, [&warnings](const std::string& w) { warnings.push_back(w); });
   nlohmann::json j;

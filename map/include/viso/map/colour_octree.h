@@ -42,7 +42,8 @@ class ColourOctree {
 
   // Writes the mean colours into the octree's leaves and updates its inner nodes.
   void sync();
-  // All occupied voxels at leaf resolution (pruned leaves are expanded), colours included.
+  // All occupied voxels at leaf resolution (pruned leaves are expanded), colours included, less
+  // isolated ones (OctreeParams::min_occupied_neighbours; map.ot keeps them).
   std::vector<MapVoxel> occupied_voxels() const;
   // Whether the voxel at p_W is known (observed free or occupied).
   bool is_known(const Eigen::Vector3f& p_W) const;

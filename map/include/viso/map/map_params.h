@@ -36,6 +36,8 @@ struct OctreeParams {
   int max_carve_rays = 2000;      // per scan: rays (unique end voxels) carved; more are subsampled
   double max_carve_range_m = 15.0;  // rays are carved over at most this length (ending at the hit)
   int prune_every_scans = 25;     // inner occupancy update + prune period (memory bound)
+  int min_occupied_neighbours = 1;  // voxel list (cloud, mesh, renders, metrics): drop occupied
+                                    // voxels with fewer occupied 26-neighbours (isolated echoes)
 
   template <class V>
   void visit(V& v) {
@@ -50,6 +52,8 @@ struct OctreeParams {
     v("max_carve_rays", max_carve_rays, "carved rays per scan (bounds the cost)");
     v("max_carve_range_m", max_carve_range_m, "carved length of a ray before its hit, m");
     v("prune_every_scans", prune_every_scans, "scans between octree prunes");
+    v("min_occupied_neighbours", min_occupied_neighbours,
+      "occupied voxels with fewer occupied neighbours (of 26) are left out of the voxel list as outliers; 0: keep all");
   }
 };
 

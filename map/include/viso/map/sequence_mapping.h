@@ -34,7 +34,7 @@ class PoseTimeline {
 };
 
 struct SequenceMapStats {
-  long long images = 0, images_used = 0;  // left images read / given a pose
+  long long images = 0, images_used = 0;  // left images read / used (posed, at a scan)
   long long scans = 0, scans_used = 0;    // sonar scans read / inserted
   double scan_period_s = 0.0;             // mean time between inserted scans
   double sensor_span_s = 0.0;             // first to last inserted scan
@@ -42,7 +42,9 @@ struct SequenceMapStats {
 };
 
 // Streams the cameras and sonar of `reader` (its IMU should be off: it is not used) into
-// `mapper`. `progress(f)` gets the fraction of scans done, when set. Throws std::invalid_argument
+// `mapper`. Only the left images that will colour a scan (the newest at or before each scan) are
+// used; with a reader made with load_images = false they are the only ones decoded (cv::imread,
+// colour). `progress(f)` gets the fraction of scans done, when set. Throws std::invalid_argument
 // when the rig has no sonar.
 SequenceMapStats map_sequence(DatasetReader& reader, const PoseTimeline& T_WI, Mapper& mapper,
                               const std::function<void(double)>& progress = {});
