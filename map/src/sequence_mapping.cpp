@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
@@ -28,7 +30,7 @@ std::optional<Pose> PoseTimeline::at(TimeNs t_ns) const {
   return interpolate(lo->T_WB, hi->T_WB, double(t_ns - lo->t_ns) / double(span));
 }
 
-SequenceMapStats map_sequence(DatasetReader& reader, const PoseTimeline& T_WI, Mapper& mapper,
+SequenceMapStats map_sequence(DatasetReader& reader, const PoseTimeline& T_WI, Mapper& mapper, double max_image_dt_s,
                               const std::function<void(double)>& progress) {
   const RigCalibration& rig = reader.rig();
   if (!rig.sonar0) throw std::invalid_argument(reader.path() + ": the sequence has no sonar0");
@@ -36,8 +38,10 @@ SequenceMapStats map_sequence(DatasetReader& reader, const PoseTimeline& T_WI, M
   const Pose T_ISo = T_IB * rig.sonar0->T_BS;
   const std::optional<Pose> T_IC = rig.cam0 ? std::optional<Pose>(T_IB * rig.cam0->T_BS) : std::nullopt;
   const size_t n_scans = reader.sonar_index().size();
-  // The mapper colours a scan with the newest image at or before it (the stream is in time
-  // order), so only those images need decoding: about one in four at 20 Hz camera, 5 Hz sonar.
+  // A scan is coloured by the image nearest in time (Mapper::add_scan picks it among the buffered
+  // ones), which may come after it in the stream (and sensor clocks differ by their offsets), so
+  // scans wait until the first image after them has been read. Only the images nearest to some
+  // scan are decoded: about one in four at 20 Hz camera, 5 Hz sonar.
   std::vector<TimeNs> wanted;  // sensor-clock stamps of the images to decode, sorted
   if (rig.cam0) {
     std::vector<TimeNs> cam;
@@ -45,39 +49,55 @@ SequenceMapStats map_sequence(DatasetReader& reader, const PoseTimeline& T_WI, M
     std::sort(cam.begin(), cam.end());
     for (const auto& r : reader.sonar_index()) {
       const TimeNs t = r.t_ns + rig.sonar0->time_offset_ns;
-      auto it = std::upper_bound(cam.begin(), cam.end(), t);
-      if (it != cam.begin()) wanted.push_back(*(it - 1) - rig.cam0->time_offset_ns);
+      auto it = std::lower_bound(cam.begin(), cam.end(), t);
+      if (it == cam.end() || (it != cam.begin() && t - *(it - 1) <= *it - t)) --it;
+      if (it != cam.end()) wanted.push_back(*it - rig.cam0->time_offset_ns);
     }
     std::sort(wanted.begin(), wanted.end());
   }
   const auto wall0 = std::chrono::steady_clock::now();
   SequenceMapStats st;
   TimeNs first_scan = -1, last_scan = -1;
+  std::deque<std::pair<SonarScan, Pose>> pending;  // scans (IMU clock) waiting for a later image
+  auto flush = [&](TimeNs until) {
+    while (!pending.empty() && pending.front().first.t_ns <= until) {
+      mapper.add_scan(pending.front().first, pending.front().second);
+      pending.pop_front();
+    }
+  };
+  const TimeNs max_dt_ns = sec_to_ns(max_image_dt_s);
   Measurement m;
   while (reader.next(&m)) {
     if (auto* f = std::get_if<StereoFrame>(&m)) {
       ++st.images;
-      if (!T_IC || !std::binary_search(wanted.begin(), wanted.end(), f->t_ns)) continue;
+      if (!T_IC) continue;
       const TimeNs t = f->t_ns + rig.cam0->time_offset_ns;
-      const auto T = T_WI.at(t);
-      if (!T) continue;
-      cv::Mat left = f->left;
-      if (left.empty() && !f->left_path.empty()) left = cv::imread(f->left_path, cv::IMREAD_COLOR);
-      if (left.empty()) continue;
-      mapper.add_image(t, left, *T * *T_IC);
-      ++st.images_used;
+      flush(t - max_dt_ns - 1);  // this image is too late for these: insert them before it is buffered
+      if (std::binary_search(wanted.begin(), wanted.end(), f->t_ns)) {
+        if (const auto T = T_WI.at(t)) {
+          cv::Mat left = f->left;
+          if (left.empty() && !f->left_path.empty()) left = cv::imread(f->left_path, cv::IMREAD_COLOR);
+          if (!left.empty()) {
+            mapper.add_image(t, left, *T * *T_IC);
+            ++st.images_used;
+          }
+        }
+      }
+      flush(t);
     } else if (auto* s = std::get_if<SonarScan>(&m)) {
       ++st.scans;
       s->t_ns += rig.sonar0->time_offset_ns;
       if (const auto T = T_WI.at(s->t_ns)) {
-        mapper.add_scan(*s, *T * T_ISo);
         ++st.scans_used;
         if (first_scan < 0) first_scan = s->t_ns;
         last_scan = s->t_ns;
+        pending.emplace_back(std::move(*s), *T * T_ISo);
+        if (!T_IC) flush(last_scan);
       }
       if (progress && n_scans > 0) progress(std::min(1.0, double(st.scans) / double(n_scans)));
     }
   }
+  flush(std::numeric_limits<TimeNs>::max());
   st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (st.scans_used >= 2) {
     st.sensor_span_s = ns_to_sec(last_scan - first_scan);

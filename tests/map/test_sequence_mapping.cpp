@@ -4,6 +4,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include <opencv2/core.hpp>
+
 #include "synthetic_scene.h"
 #include "viso/core/dataset.h"
 #include "viso/map/sequence_mapping.h"
@@ -81,9 +83,10 @@ TEST_CASE("sequence mapping with ground-truth poses: offsets and extrinsics appl
     }
     std::mt19937 rng(3);
     for (int i = 0; i < 10; ++i) {
-      const TimeNs t_imu = kT0 + 3'000'000 + i * 200'000'000;  // between ground-truth rows
+      const TimeNs t_imu = kT0 + 23'000'000 + i * 200'000'000;  // between ground-truth rows
       const TimeNs t_img = t_imu - 15'000'000;  // the newest image before the scan colours it
       const cv::Mat img = test::render_image(scene, T_WI_at(t_img) * T_BC(), K);
+      REQUIRE(cv::countNonZero(img.reshape(1)) > img.total());  // the camera sees the scene
       w.add_stereo(t_img, img, img);
       SonarScan s = test::simulate_scan(scene, T_WI_at(t_imu) * T_BSo(), geo, 0.005, &rng);
       s.t_ns = t_imu - sonar_offset_ns;  // sensor clock
@@ -97,8 +100,9 @@ TEST_CASE("sequence mapping with ground-truth poses: offsets and extrinsics appl
   std::vector<StampedPose> gt;
   for (const auto& g : reader.ground_truth()) gt.push_back({g.t_ns, g.T_WI});
   REQUIRE(gt.size() > 100);
+  REQUIRE(reader.rig().cam0->camera.has_value());
   Mapper mapper(MapParams{}, reader.rig().cam0->camera);
-  const SequenceMapStats st = map_sequence(reader, PoseTimeline(gt), mapper);
+  const SequenceMapStats st = map_sequence(reader, PoseTimeline(gt), mapper, MapParams{}.colour.max_image_dt_s);
   CHECK(st.scans == 10);
   CHECK(st.scans_used == 10);
   CHECK(st.images_used == 10);

@@ -76,7 +76,7 @@ int run_map(const MapArgs& a) {
   map::SequenceMapStats st;
   {
     ProgressBar bar("viso map", !a.quiet);
-    st = map::map_sequence(reader, timeline, mapper, [&bar](double f) { bar.update(f, ""); });
+    st = map::map_sequence(reader, timeline, mapper, cfg.map.colour.max_image_dt_s, [&bar](double f) { bar.update(f, ""); });
     bar.finish();
   }
   const auto t_fin = std::chrono::steady_clock::now();
