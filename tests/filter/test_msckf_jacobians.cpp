@@ -22,7 +22,7 @@ struct Fixture {
   std::unique_ptr<test::SimFeatureWorld> world;
   std::unique_ptr<Filter> f;
   std::unique_ptr<MsckfUpdater> upd;
-  Fixture() {
+  explicit Fixture(bool stereo_rig_fixed = false) {
     cfg.duration_s = 2.0;
     world = std::make_unique<test::SimFeatureWorld>(cfg);
     FilterParams fp;
@@ -30,6 +30,7 @@ struct Fixture {
     f = std::make_unique<Filter>(fp, cfg.noise);
     f->initialize(0, world->truth_at_imu().front().x, Eigen::Matrix<double, 15, 15>::Identity() * 1e-4);
     MsckfParams mp;
+    mp.stereo_rig_fixed = stereo_rig_fixed;
     upd = std::make_unique<MsckfUpdater>(mp, world->rig());
     upd->attach(*f);
     for (const ImuSample& s : world->imu()) f->feed_imu(s);
@@ -40,7 +41,10 @@ struct Fixture {
 }  // namespace
 
 TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") {
-  Fixture fx;
+  // Both extrinsic models: T_IC0 and T_IC1 independent, or T_IC1 = T_IC0 T_C0C1 (rig fixed).
+  const bool rig_fixed = GENERATE(false, true);
+  INFO("stereo_rig_fixed " << rig_fixed);
+  Fixture fx(rig_fixed);
   Filter& f = *fx.f;
   const auto clones = f.clones("cam");
   const Vec3 p_F = clones[0]->value * Vec3(4.0, 0.5, -0.3);  // in front of the cameras
@@ -58,7 +62,7 @@ TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") 
   FeatureLinearization lin;
   REQUIRE(fx.upd->linearize(f, obs, p_F, false, &lin));
   REQUIRE(lin.r.size() == 16);
-  REQUIRE(lin.blocks.size() == 6);  // 4 clones + T_IC0 + T_IC1
+  REQUIRE(lin.blocks.size() == (rig_fixed ? 5u : 6u));  // 4 clones + T_IC0 (+ T_IC1)
   const double eps = 1e-6;
   // State blocks: perturb by boxplus, h = z - r.
   int col = 0;

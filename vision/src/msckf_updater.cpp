@@ -27,7 +27,7 @@ StereoRigModel stereo_rig_from(const RigCalibration& rig) {
 }
 
 MsckfUpdater::MsckfUpdater(const MsckfParams& params, const StereoRigModel& rig)
-    : params_(params), rig_(rig), chi2_(params.chi2_probability, 300) {}
+    : params_(params), rig_(rig), T_C0C1_(rig.T_IC0.inverse() * rig.T_IC1), chi2_(params.chi2_probability, 300) {}
 
 void MsckfUpdater::attach(filter::Filter& f) {
   if (params_.calibrate_extrinsics) {
@@ -35,7 +35,8 @@ void MsckfUpdater::attach(filter::Filter& f) {
     C.diagonal() << Vec3::Constant(params_.sigma_extrinsic_rot_rad * params_.sigma_extrinsic_rot_rad),
         Vec3::Constant(params_.sigma_extrinsic_pos_m * params_.sigma_extrinsic_pos_m);
     ext_[0] = f.add_block(std::make_unique<filter::PoseBlock>("T_IC0", rig_.T_IC0), C);
-    ext_[1] = f.add_block(std::make_unique<filter::PoseBlock>("T_IC1", rig_.T_IC1), C);
+    if (!params_.stereo_rig_fixed)
+      ext_[1] = f.add_block(std::make_unique<filter::PoseBlock>("T_IC1", rig_.T_IC1), C);
   }
   if (params_.calibrate_time_offset) {
     td_ = f.add_block(std::make_unique<filter::VectorBlock>("t_d_cam", Eigen::VectorXd::Constant(1, rig_.time_offset_s)),
@@ -45,6 +46,7 @@ void MsckfUpdater::attach(filter::Filter& f) {
 
 Pose MsckfUpdater::T_IC(int cam) const {
   if (ext_[cam]) return ext_[cam]->value;
+  if (cam == 1 && ext_[0]) return ext_[0]->value * T_C0C1_;
   return cam == 0 ? rig_.T_IC0 : rig_.T_IC1;
 }
 
@@ -62,11 +64,9 @@ bool MsckfUpdater::linearize(const filter::Filter& f, const std::vector<MsckfObs
   }
   const int nc = static_cast<int>(out->blocks.size());
   const int col_ext = 6 * nc;
-  if (ext_[0]) {
-    out->blocks.push_back(ext_[0]);
-    out->blocks.push_back(ext_[1]);
-  }
-  const int cols = col_ext + (ext_[0] ? 12 : 0);
+  if (ext_[0]) out->blocks.push_back(ext_[0]);
+  if (ext_[1]) out->blocks.push_back(ext_[1]);
+  const int cols = col_ext + (ext_[0] ? 6 : 0) + (ext_[1] ? 6 : 0);
   out->H_x.setZero(rows, cols);
   out->H_f.setZero(rows, 3);
   out->r.setZero(rows);
@@ -95,11 +95,16 @@ bool MsckfUpdater::linearize(const filter::Filter& f, const std::vector<MsckfObs
       out->H_x.block<2, 3>(row, 6 * i) = d_z_d_pI * T_lin.R.transpose() * skew(p_FinW - T_lin.p);
       out->H_x.block<2, 3>(row, 6 * i + 3) = -d_z_d_pI * T_lin.R.transpose();
       out->H_f.block<2, 3>(row, 0) = d_z_d_pI * T_lin.R.transpose();
-      if (ext_[0]) {
+      if (ext_[cam]) {
         // p_C = R_IC^T (p_I - p_CinI), R_IC = Exp(dphi) R̂_IC.
         const int ce = col_ext + 6 * cam;
         out->H_x.block<2, 3>(row, ce) = d_z_d_pC * T.R.transpose() * skew(p_I_lin - T.p);
         out->H_x.block<2, 3>(row, ce + 3) = -d_z_d_pC * T.R.transpose();
+      } else if (cam == 1 && ext_[0]) {
+        // T_IC1 = T_IC0 T_C0C1: R_IC1 = Exp(dphi) R̂_IC1, p_C1inI = p̂_C1inI + dp - [R̂_IC0 p_C1inC0]x dphi,
+        // so the rotation column pivots about cam0's centre.
+        out->H_x.block<2, 3>(row, col_ext) = d_z_d_pC * T.R.transpose() * skew(p_I_lin - ext_[0]->value.p);
+        out->H_x.block<2, 3>(row, col_ext + 3) = -d_z_d_pC * T.R.transpose();
       }
       row += 2;
     }
@@ -112,10 +117,8 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
   const std::vector<CloneBlock*> clones = f.clones("cam");
   // Global block list: all camera clones then the extrinsics; column of each block.
   std::vector<const StateBlock*> blocks(clones.begin(), clones.end());
-  if (ext_[0]) {
-    blocks.push_back(ext_[0]);
-    blocks.push_back(ext_[1]);
-  }
+  if (ext_[0]) blocks.push_back(ext_[0]);
+  if (ext_[1]) blocks.push_back(ext_[1]);
   std::unordered_map<const StateBlock*, int> col;
   int ncols = 0;
   for (const StateBlock* b : blocks) {

@@ -5,9 +5,14 @@
 // stereo-aided multi-view triangulation, Jacobians w.r.t. clones and camera-IMU extrinsics,
 // left-nullspace projection of the feature, per-feature chi-square gate, stacking, QR
 // QR compression (Householder), one EKF update; then the oldest clone is marginalised.
-// Online calibration: T_IC0, T_IC1 (PoseBlocks "T_IC0"/"T_IC1") and t_d (VectorBlock
-// "t_d_cam", t_imu = t_cam + t_d) are state blocks when enabled; t_d enters through the clones'
-// cross-covariance (Filter::augment_clone).
+// Online calibration: T_IC0 (PoseBlock "T_IC0") and t_d (VectorBlock "t_d_cam", t_imu = t_cam +
+// t_d) are state blocks when enabled; t_d enters through the clones' cross-covariance
+// (Filter::augment_clone). By default the stereo relative pose T_C0C1 stays at its calibration
+// (T_IC1 = T_IC0 T_C0C1): a stereo calibration fixes the baseline to a fraction of a mm, far
+// better than a camera-IMU one, and the baseline is what gives the stereo VIO its metric scale.
+// Estimating T_IC1 independently (stereo_rig_fixed: false, "T_IC1" block, as OpenVINS does)
+// lets the baseline wander within the extrinsic prior under the gentle excitation of an ROV,
+// and the scale with it (measured: +2.6 % baseline, +2.5 % scale on a 60 s tank run).
 #include <Eigen/Core>
 #include <unordered_map>
 #include <vector>
@@ -30,6 +35,7 @@ struct MsckfParams {
   int max_features_per_update = 60;  // most features per EKF update (longest tracks first)
   bool calibrate_extrinsics = true;
   bool calibrate_time_offset = true;
+  bool stereo_rig_fixed = true;      // calibrate T_IC0 only, keep T_C0C1 (see above)
   double sigma_extrinsic_rot_rad = 0.005;  // prior sigmas of the online calibration
   double sigma_extrinsic_pos_m = 0.005;
   double sigma_time_offset_s = 0.005;
@@ -44,6 +50,7 @@ struct MsckfParams {
     v("chi2_multiplier", chi2_multiplier, "gate scale");
     v("max_features_per_update", max_features_per_update, "most features per update");
     v("calibrate_extrinsics", calibrate_extrinsics, "estimate T_IC0, T_IC1 online");
+    v("stereo_rig_fixed", stereo_rig_fixed, "online calibration keeps the stereo relative pose T_C0C1");
     v("calibrate_time_offset", calibrate_time_offset, "estimate the camera time offset online");
     v("sigma_extrinsic_rot_rad", sigma_extrinsic_rot_rad, "prior sigma of the extrinsic rotation");
     v("sigma_extrinsic_pos_m", sigma_extrinsic_pos_m, "prior sigma of the extrinsic translation");
@@ -73,7 +80,7 @@ struct MsckfObservation {
 
 // The residual and Jacobians of one feature (exposed for the tests).
 struct FeatureLinearization {
-  std::vector<const filter::StateBlock*> blocks;  // clones, then T_IC0, T_IC1 if estimated
+  std::vector<const filter::StateBlock*> blocks;  // clones, then T_IC0 (and T_IC1) if estimated
   Eigen::MatrixXd H_x;  // 2m x cols(blocks)
   Eigen::MatrixXd H_f;  // 2m x 3 (w.r.t. p_FinW)
   Eigen::VectorXd r;    // 2m, normalised coordinates
@@ -89,6 +96,7 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   // Current extrinsic / time-offset estimates (the state's when estimated).
   Pose T_IC(int cam) const;
   double time_offset_s() const;
+  // nullptr when not estimated (T_IC1 with stereo_rig_fixed: it follows T_IC0).
   const filter::PoseBlock* extrinsic_block(int cam) const { return ext_[cam]; }
   const filter::VectorBlock* time_offset_block() const { return td_; }
 
@@ -108,6 +116,7 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
 
   MsckfParams params_;
   StereoRigModel rig_;
+  Pose T_C0C1_;  // stereo relative pose (fixed when stereo_rig_fixed)
   filter::PoseBlock* ext_[2] = {nullptr, nullptr};
   filter::VectorBlock* td_ = nullptr;
   filter::Chi2Table chi2_;
