@@ -50,6 +50,38 @@ Eigen::Matrix3d VisualPipeline::rotation_prior(const filter::Filter& f, TimeNs t
   return R_IC.transpose() * R * R_IC;
 }
 
+void VisualPipeline::update_health(TimeNs t_ns) {
+  // Tracking health: features seen in both cameras, and the share of rejected MSCKF features.
+  int stereo_tracked = 0;
+  for (const auto& o : tracks_.observations) stereo_tracked += o.has_right ? 1 : 0;
+  const auto& s = msckf_.stats();
+  const long long rejected = s.gated_out + s.failed;
+  window_.emplace_back(s.measurements - prev_meas_, rejected - prev_rejected_);
+  prev_meas_ = s.measurements;
+  prev_rejected_ = rejected;
+  while (static_cast<int>(window_.size()) > std::max(1, health_.window_frames)) window_.pop_front();
+  long long cand = 0, rej = 0;
+  for (const auto& w : window_) {
+    cand += w.first;
+    rej += w.second;
+  }
+  const bool inconsistent = cand >= health_.min_candidates && rej > health_.max_rejected_ratio * cand;
+  if (stereo_tracked < health_.min_tracked || inconsistent) {
+    ++weak_run_;
+    ++weak_frames_total_;
+    if (!lost_ && weak_run_ >= health_.lost_after_frames) {
+      lost_ = true;
+      events_.push_back({t_ns, true, inconsistent});
+    }
+  } else {
+    weak_run_ = 0;
+    if (lost_) {
+      lost_ = false;
+      events_.push_back({t_ns, false, false});
+    }
+  }
+}
+
 filter::UpdateResult VisualPipeline::process(filter::Filter& f, const StereoFrame& frame) {
   ++stats_.measurements;
   const Eigen::Matrix3d R_prior = have_prev_ ? rotation_prior(f, prev_t_ns_, frame.t_ns) : Eigen::Matrix3d::Identity();
@@ -60,25 +92,10 @@ filter::UpdateResult VisualPipeline::process(filter::Filter& f, const StereoFram
   have_prev_ = true;
   prev_t_ns_ = frame.t_ns;
 
-  // Tracking health: features seen in both cameras.
-  int stereo_tracked = 0;
-  for (const auto& o : tracks_.observations) stereo_tracked += o.has_right ? 1 : 0;
-  if (stereo_tracked < health_.min_tracked) {
-    ++weak_run_;
-    ++weak_frames_total_;
-    if (!lost_ && weak_run_ >= health_.lost_after_frames) {
-      lost_ = true;
-      events_.push_back({frame.t_ns, true});
-    }
-  } else {
-    weak_run_ = 0;
-    if (lost_) {
-      lost_ = false;
-      events_.push_back({frame.t_ns, false});
-    }
+  if (!attached_ || !f.initialized()) {
+    update_health(frame.t_ns);
+    return {};
   }
-
-  if (!attached_ || !f.initialized()) return {};
   filter::UpdateResult r;
   {
     ScopedTimer t(&update_ms_);
@@ -89,6 +106,7 @@ filter::UpdateResult VisualPipeline::process(filter::Filter& f, const StereoFram
   stats_.rows = s.rows;
   stats_.gated_out = s.gated_out;
   stats_.failed = s.failed;
+  update_health(frame.t_ns);
   return r;
 }
 

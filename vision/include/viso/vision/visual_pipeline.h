@@ -3,7 +3,9 @@
 // front-end (with the gyro-integrated rotation prior) and hands its tracks to the MSCKF updater.
 // It also watches the tracking quality and says when the vision is lost (dark, turbid, blackout)
 // so that a run never degrades silently.
+#include <deque>
 #include <string>
+#include <utility>
 
 #include "viso/core/calibration.h"
 #include "viso/core/timing.h"
@@ -18,8 +20,18 @@ namespace viso::vision {
 struct VisionHealthParams {
   int min_tracked = 15;       // fewer stereo-tracked features than this: the frame is "weak"
   int lost_after_frames = 10; // this many weak frames in a row: vision lost
+  // Consistency: over the last window_frames frames, the share of the MSCKF's candidate features
+  // that failed triangulation or the chi-square gate. Many features tracked but most of them
+  // disagreeing with the filter (lamp-lit particles, drifting tracks, a diverging state) is
+  // also a weak frame, so a bad run is reported instead of degrading silently.
+  int window_frames = 20;
+  double max_rejected_ratio = 0.25;
+  int min_candidates = 20;    // fewer candidates in the window: ratio not judged
   template <class V>
   void visit(V& v) {
+    v("window_frames", window_frames, "frames over which the rejected share is measured");
+    v("max_rejected_ratio", max_rejected_ratio, "a higher share of rejected features makes a frame weak");
+    v("min_candidates", min_candidates, "candidate features the window needs before the share is judged");
     v("min_tracked", min_tracked, "a frame with fewer tracked features is weak");
     v("lost_after_frames", lost_after_frames, "weak frames in a row before vision is declared lost");
   }
@@ -28,6 +40,7 @@ struct VisionHealthParams {
 struct VisionEvent {
   TimeNs t_ns = 0;
   bool lost = false;  // true: vision lost at t; false: regained at t
+  bool inconsistent = false;  // lost because most features were rejected (else too few tracked)
 };
 
 class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
@@ -50,6 +63,7 @@ class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
   long long weak_frames() const { return weak_frames_total_; }
 
  private:
+  void update_health(TimeNs t_ns);
   Eigen::Matrix3d rotation_prior(const filter::Filter& f, TimeNs t0, TimeNs t1) const;
 
   StereoFrontend frontend_;
@@ -64,6 +78,8 @@ class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
   long long weak_frames_total_ = 0;
   bool lost_ = false;
   std::vector<VisionEvent> events_;
+  std::deque<std::pair<long long, long long>> window_;  // per frame: (candidates, rejected)
+  long long prev_meas_ = 0, prev_rejected_ = 0;
 };
 
 // The updater's rig model from a sequence's calibration (cam0, cam1 required).
