@@ -29,11 +29,14 @@ VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& f
 
   // Extrinsics and time offset: the estimate starts at a draw from their prior around the truth.
   vision::StereoRigModel rig = world.rig();
+  // With stereo_rig_fixed only T_IC0 is drawn: T_IC1 follows it with the true stereo pose.
   if (mp.calibrate_extrinsics) {
+    const Pose T_C0C1 = rig.T_IC0.inverse() * rig.T_IC1;
     for (Pose* T : {&rig.T_IC0, &rig.T_IC1}) {
       T->R = filter::rotation_boxplus(T->R, randn3() * mp.sigma_extrinsic_rot_rad);
       T->p += randn3() * mp.sigma_extrinsic_pos_m;
     }
+    if (mp.stereo_rig_fixed) rig.T_IC1 = rig.T_IC0 * T_C0C1;
   }
   rig.time_offset_s = mp.calibrate_time_offset ? 0.0 : world.config().time_offset_true_s;
   vision::MsckfUpdater upd(mp, rig);
