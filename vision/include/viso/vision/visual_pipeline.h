@@ -25,7 +25,7 @@ struct VisionHealthParams {
   // disagreeing with the filter (lamp-lit particles, drifting tracks, a diverging state) is
   // also a weak frame, so a bad run is reported instead of degrading silently.
   int window_frames = 20;
-  double max_rejected_ratio = 0.25;
+  double max_rejected_ratio = 0.10;
   int min_candidates = 20;    // fewer candidates in the window: ratio not judged
   template <class V>
   void visit(V& v) {
