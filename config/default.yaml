@@ -40,22 +40,22 @@ frontend:  # stereo visual front-end
   clahe_clip_limit: 2  # CLAHE clip limit
   clahe_tiles_x: 8  # CLAHE tiles across
   clahe_tiles_y: 6  # CLAHE tiles down
-  clahe_for_tracking: true  # track on the CLAHE images (false: detect only)
+  clahe_for_tracking: false  # track on the CLAHE images (false: detect only)
   grid_cols: 8  # detection grid columns
   grid_rows: 5  # detection grid rows
-  max_features: 180  # features tracked at most
+  max_features: 150  # features tracked at most
   min_distance_px: 15  # minimum distance between features, px
   fast_threshold: 20  # FAST intensity threshold
   fast_threshold_min: 7  # FAST threshold retried in empty cells
   border_px: 8  # no features closer than this to the border, px
-  redetect_ratio: 0.95  # detect new corners when tracks < ratio * max_features
+  redetect_ratio: 0.8  # detect new corners when tracks < ratio * max_features
   klt_window_px: 13  # KLT window side, px
   klt_levels: 2  # KLT pyramid levels above full resolution
   klt_iterations: 15  # KLT iterations per level
   klt_epsilon: 0.03  # KLT convergence step, px
   fb_threshold_px: 0.5  # forward-backward check limit, px
   klt_max_error: 20  # KLT photometric limit, mean abs grey difference (0: off)
-  stereo_fb_check: true  # forward-backward check of stereo matches too
+  stereo_fb_check: false  # forward-backward check of stereo matches too
   stereo_epipolar_px: 1  # stereo epipolar distance limit, px
   stereo_min_depth_m: 0.1  # stereo depth accepted from, m
   stereo_max_depth_m: 40  # stereo depth accepted up to, m
@@ -75,6 +75,7 @@ msckf:  # MSCKF visual updater
   chi2_multiplier: 1  # gate scale
   max_features_per_update: 60  # most features per update
   calibrate_extrinsics: true  # estimate T_IC0, T_IC1 online
+  stereo_rig_fixed: true  # online calibration keeps the stereo relative pose T_C0C1
   calibrate_time_offset: true  # estimate the camera time offset online
   sigma_extrinsic_rot_rad: 0.005  # prior sigma of the extrinsic rotation
   sigma_extrinsic_pos_m: 0.005  # prior sigma of the extrinsic translation
@@ -86,6 +87,9 @@ msckf:  # MSCKF visual updater
     max_condition: 1000000  # largest accepted condition number (parallax)
     max_reproj_error: 0.01  # largest rms reprojection error, normalised
 vision_health:  # when the vision is declared lost
+  window_frames: 20  # frames over which the rejected share is measured
+  max_rejected_ratio: 0.1  # a higher share of rejected features makes a frame weak
+  min_candidates: 20  # candidate features the window needs before the share is judged
   min_tracked: 15  # a frame with fewer tracked features is weak
   lost_after_frames: 10  # weak frames in a row before vision is declared lost
 sonar:  # sonar front-end and updater (paper III-C)
@@ -151,4 +155,50 @@ map:  # photometric dense map
     max_carve_rays: 2000  # carved rays per scan (bounds the cost)
     max_carve_range_m: 15  # carved length of a ray before its hit, m
     prune_every_scans: 25  # scans between octree prunes
+    min_occupied_neighbours: 1  # occupied voxels with fewer occupied neighbours (of 26) are left out of the voxel list as outliers; 0: keep all
   render_px_per_voxel: 4  # pixels per voxel in the PNG renders
+calib:  # sonar-camera calibration (paper III-B)
+  sonar_extrinsic_known: true  # false: calibrate the sonar-camera extrinsic at start-up (viso mode)
+  coarse:  # hand-eye stage
+    keyframe_rotation_deg: 6  # rotation that triggers a new pose pair
+    keyframe_translation_m: 0.15  # travel that triggers a new pose pair
+    max_stride: 3  # motions to the last N kept pairs
+    max_interpolation_gap_s: 0.25  # camera pose gap for interpolation [s]
+    min_motions: 12  # relative motions needed before solving
+    max_motions: 400  # sliding limit on stored motions
+    min_motion_rotation_deg: 1  # smaller rotations carry no axis
+    min_second_axis_rotation_deg: 15  # 2nd singular value of stacked angle*axis [deg]
+    min_translation_information: 0.5  # sqrt of smallest eigenvalue of sum (R_A - I)^T (R_A - I)
+    min_total_translation_m: 0.5  # summed camera travel
+    rotation_sigma_deg: 0.5  # per-motion rotation residual scale
+    translation_sigma_m: 0.02  # per-motion translation residual scale
+    huber_k: 2  # Huber threshold on whitened residual norm
+    max_iterations: 30  # Gauss-Newton iterations
+    max_whitened_rms: 5  # refuse solutions with larger whitened RMS
+  refined:  # landmark registration stage
+    radius_start_m: 0.3  # first association radius [m]
+    radius_end_m: 0.06  # final association radius [m]
+    radius_shrink: 0.6  # radius factor per pass
+    huber_m: 0.03  # Huber threshold on point distance [m]
+    max_passes: 8  # association passes per radius
+    gauss_newton_steps: 5  # GN steps per association pass
+    converged_step: 0.0001  # step norm that ends a pass
+    min_correspondences: 60  # needed to solve
+    max_frames: 20  # frames accumulated
+    max_points_per_frame: 4000  # sonar points kept per frame
+    min_information: 5  # smallest accepted Hessian eigenvalue
+    point_to_plane: true  # project residuals on the sonar surface normal
+    normal_neighbours: 10  # points in the local normal fit
+    max_plane_thickness: 0.2  # reject normals of thick neighbourhoods
+  session:  # staging and hand-over to the filter
+    coarse_solve_every: 4  # motions between coarse attempts
+    refined_frame_interval_s: 0.4  # min time between kept scans [s]
+    refined_min_frames: 8  # scans before the first refined solve
+    refined_solve_every: 4  # new scans between refined solves
+    converged_rotation_deg: 0.05  # refined convergence (rotation)
+    converged_translation_m: 0.002  # refined convergence (translation)
+    refined_max_solves: 12  # refined solves before the stage ends
+    prior_min_sigma_rotation_deg: 0.2  # hand-over floor [deg]
+    prior_min_sigma_translation_m: 0.005  # hand-over floor [m]
+    landmark_window_s: 20  # age limit of camera landmarks [s]
+    max_landmarks: 8000  # newest camera landmarks kept

@@ -77,7 +77,8 @@ void System::on_frame(const StereoFrame& f) {
     const auto& e = visual_->events()[vision_events_seen_];
     char buf[160];
     std::snprintf(buf, sizeof(buf), "t = %.3f s: vision %s", ns_to_sec(e.t_ns),
-                  e.lost ? "lost (too few tracked features)" : "regained");
+                  !e.lost ? "regained" : e.inconsistent ? "lost (most features rejected by triangulation or the gate)"
+                                          : "lost (too few tracked features)");
     warn(buf);
   }
   if (!filter_.initialized()) return;

@@ -13,17 +13,17 @@ struct StereoFrontendParams {
   int clahe_tiles_y = 6;
   // true: KLT runs on the CLAHE images too; false: CLAHE only for corner detection (left image,
   // frames that detect), KLT on the raw grey images: about half the front-end's time.
-  bool clahe_for_tracking = true;
+  bool clahe_for_tracking = false;
 
   // Grid-bucketed FAST detection: at most ceil(max_features / cells) features per cell.
   int grid_cols = 8;
   int grid_rows = 5;
-  int max_features = 180;
+  int max_features = 150;
   double min_distance_px = 15.0;
   int fast_threshold = 20;
   int fast_threshold_min = 7;  // retried in cells where fast_threshold finds nothing
   int border_px = 8;           // no features closer than this to the image edge
-  double redetect_ratio = 0.95;  // detect only when tracks < redetect_ratio * max_features
+  double redetect_ratio = 0.8;  // detect only when tracks < redetect_ratio * max_features
 
   // Pyramidal KLT, shared pyramids for temporal and stereo tracking.
   int klt_window_px = 13;
@@ -32,7 +32,7 @@ struct StereoFrontendParams {
   double klt_epsilon = 0.03;
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
   double klt_max_error = 20.0;   // mean absolute grey difference of the matched windows (0: off)
-  bool stereo_fb_check = true;   // also check left->right matches forward-backward
+  bool stereo_fb_check = false;  // also check left->right matches forward-backward
 
   // Stereo matching (cam0 -> cam1) checked against the calibrated extrinsic.
   double stereo_epipolar_px = 1.0;  // distance to the epipolar line in cam1, px
