@@ -210,6 +210,8 @@ TEST_CASE("front-end: forward-backward and epipolar checks drop matches on chang
   const cv::Rect core(box.x + 12, box.y + 12, box.width - 24, box.height - 24);
   StereoFrontendParams p;
   p.use_ransac = false;
+  p.stereo_fb_check = true;  // the check under test (off by default for speed)
+  p.clahe_for_tracking = true;
   StereoFrontend fe(p, sc.rig());
   FrameTracks tr;
   for (int k = 0; k < 3; ++k)
