@@ -7,8 +7,13 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 
+#include "viso/calib/calibration_yaml.h"
+#include "viso/calib/overlay.h"
 #include "viso/core/csv.h"
+#include "viso/core/dataset.h"
+#include "viso/core/pcd.h"
 #include "viso/core/trajectory_io.h"
 #include "viso/sim/presets.h"
 #include "viso/sim/simulate.h"
@@ -82,7 +87,42 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
   const fs::path ev = out / "evaluation";
   const auto plots = eval::write_evaluation(ev.string(), {sr}, true);
 
-  // 4. One report.
+  // 4. Calibration overlay: sonar points of a mid-sequence scan on the left image nearest in
+  // time, with the final online sonar-camera extrinsic of the VISO run.
+  std::string overlay_note;
+  try {
+    const calib::CalibrationFile cf = calib::read_calibration_yaml((out / "viso" / "calibration.yaml").string());
+    std::optional<Pose> T_BC0, T_BSo;
+    for (const auto& e : cf.sensors) {
+      if (e.name == "cam0") T_BC0 = e.T_BS;
+      if (e.name == "sonar0") T_BSo = e.T_BS;
+    }
+    DatasetReaderOptions ro;
+    ro.load_images = false;
+    DatasetReader reader(seq.string(), ro);
+    const auto& scans = reader.sonar_index();
+    const auto& cams = reader.cam0_index();
+    if (T_BC0 && T_BSo && !scans.empty() && !cams.empty() && reader.rig().cam0->camera) {
+      const FileRow& scan_row = scans[scans.size() / 2];
+      const FileRow* best = &cams.front();
+      for (const auto& c : cams)
+        if (std::llabs(c.t_ns - scan_row.t_ns) < std::llabs(best->t_ns - scan_row.t_ns)) best = &c;
+      SonarScan scan;
+      read_pcd((seq / "mav0" / "sonar0" / "data" / scan_row.file).string(), &scan);
+      const cv::Mat img = cv::imread((seq / "mav0" / "cam0" / "data" / best->file).string(), cv::IMREAD_COLOR);
+      int n = 0;
+      const cv::Mat ov = calib::draw_sonar_overlay(img, *reader.rig().cam0->camera, T_BC0->inverse() * *T_BSo,
+                                                   scan.points_So_m, {}, &n);
+      cv::imwrite((out / "viso" / "overlay_online.png").string(), ov);
+      overlay_note = std::to_string(n) + " sonar points of the scan at t = " +
+                     std::to_string(ns_to_sec(scan_row.t_ns - scans.front().t_ns)) +
+                     " s projected with the final online T_C0So";
+    }
+  } catch (const std::exception& e) {
+    overlay_note = std::string("overlay not drawn: ") + e.what();
+  }
+
+  // 5. One report.
   std::ofstream md(out / "report.md");
   md << "# VISO-F demo\n\n";
   md << "Simulated `" << a.preset << "` sequence, " << a.duration_s << " s, seed " << a.seed
@@ -111,6 +151,8 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
   }
   for (const char* png : {"map_top.png", "map_side.png"})
     if (fs::exists(out / "viso" / png)) md << "![" << png << "](viso/" << png << ")\n";
+  md << "\n## Sonar-camera overlay\n\n" << overlay_note << " (colour = range).\n\n";
+  if (fs::exists(out / "viso" / "overlay_online.png")) md << "![overlay](viso/overlay_online.png)\n";
   md << "\n## Warnings per mode\n\n";
   for (size_t i = 0; i < results.size(); ++i) {
     md << "- " << modes[i] << ": " << results[i].warnings.size() << " warnings";
