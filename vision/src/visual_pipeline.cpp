@@ -4,18 +4,6 @@
 
 namespace viso::vision {
 
-StereoRigModel stereo_rig_model(const RigCalibration& rig) {
-  if (!rig.cam0 || !rig.cam1 || !rig.cam0->camera || !rig.cam1->camera)
-    throw InputError("the visual pipeline needs cam0 and cam1 with intrinsics");
-  StereoRigModel m;
-  m.T_IC0 = rig.imu0.T_BS.inverse() * rig.cam0->T_BS;  // body = IMU; T_BS(imu0) is identity in EuRoC
-  m.T_IC1 = rig.imu0.T_BS.inverse() * rig.cam1->T_BS;
-  m.fu0 = rig.cam0->camera->fu;
-  m.fu1 = rig.cam1->camera->fu;
-  m.time_offset_s = ns_to_sec(rig.cam0->time_offset_ns);
-  return m;
-}
-
 namespace {
 RigCalibration rig_in_imu_frame(RigCalibration rig) {
   // The front-end uses T_BS; make B the IMU frame even when imu0's T_BS is not identity.
@@ -28,7 +16,7 @@ RigCalibration rig_in_imu_frame(RigCalibration rig) {
 
 VisualPipeline::VisualPipeline(const StereoFrontendParams& fe, const MsckfParams& msckf,
                                const VisionHealthParams& health, const RigCalibration& rig)
-    : frontend_(fe, rig_in_imu_frame(rig)), msckf_(msckf, stereo_rig_model(rig)), health_(health) {}
+    : frontend_(fe, rig_in_imu_frame(rig)), msckf_(msckf, stereo_rig_from(rig)), health_(health) {}
 
 void VisualPipeline::attach(filter::Filter& f) {
   msckf_.attach(f);

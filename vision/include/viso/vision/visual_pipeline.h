@@ -82,7 +82,5 @@ class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
   long long prev_meas_ = 0, prev_rejected_ = 0;
 };
 
-// The updater's rig model from a sequence's calibration (cam0, cam1 required).
-StereoRigModel stereo_rig_model(const RigCalibration& rig);
 
 }  // namespace viso::vision
