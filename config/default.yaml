@@ -143,6 +143,9 @@ map:  # photometric dense map
     zbuffer_margin_rel: 0.1  # depth margin relative to the nearest depth in the cell
     image_border_px: 1  # border of the image not sampled, px
     min_depth_m: 0.05  # minimum depth in the camera to colour a point, m
+    range_sigma_m: 0.015  # sonar range noise at 0 m, 1 sigma, m
+    range_sigma_per_m: 0.002  # sonar range noise growth per metre of range
+    beam_sigma_deg: 0.8  # sonar echo direction spread within a beam footprint, 1 sigma, deg
   octree:  # colour OctoMap layer
     resolution_m: 0.05  # octree leaf size, m
     min_range_m: 0.3  # min sonar range inserted, m
@@ -156,6 +159,12 @@ map:  # photometric dense map
     max_carve_range_m: 15  # carved length of a ray before its hit, m
     prune_every_scans: 25  # scans between octree prunes
     min_occupied_neighbours: 1  # occupied voxels with fewer occupied neighbours (of 26) are left out of the voxel list as outliers; 0: keep all
+    max_voxel_sigma_m: 0  # occupied voxels whose weighted return mean has a larger sigma are left out of the voxel list (too few or too uncertain returns); 0: keep all
+    surface_fit:  # voxel list: points projected onto their local plane (moving least squares)
+      radius_m: 0.2  # neighbourhood radius of the local plane fit, m (0: no fit)
+      min_neighbours: 8  # occupied voxels needed in the neighbourhood
+      max_curvature: 0.3  # points whose neighbourhood is less planar (l0 / sum l) are not moved
+      max_shift_m: 0.2  # largest move of a point onto its plane, m
   render_px_per_voxel: 4  # pixels per voxel in the PNG renders
 calib:  # sonar-camera calibration (paper III-B)
   sonar_extrinsic_known: true  # false: calibrate the sonar-camera extrinsic at start-up (viso mode)

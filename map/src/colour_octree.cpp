@@ -1,5 +1,7 @@
 #include "viso/map/colour_octree.h"
 
+#include "viso/map/surface_fit.h"
+
 #include <unordered_set>
 
 #include <algorithm>
@@ -48,6 +50,7 @@ ColourOctree::ColourOctree(const OctreeParams& params) : params_(params) {
 
 InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const Eigen::Vector3d& p_SoinW) {
   InsertStats st;
+  voxel_cache_valid_ = false;
   hit_keys_.clear();
   free_morton_.clear();
   hit_list_.clear();
@@ -59,9 +62,13 @@ InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const
     ++st.points;
     VoxelStats& s = stats_[k];
     const octomap::point3d c = tree_->keyToCoord(k);
-    s.dp[0] += cp.p_W.x() - c.x();
-    s.dp[1] += cp.p_W.y() - c.y();
-    s.dp[2] += cp.p_W.z() - c.z();
+    // Weight 1 / sigma^2 of the return (unit weight when its sigma is unknown).
+    const float w = cp.sigma_m > 0.0f ? 1.0f / (cp.sigma_m * cp.sigma_m) : 1.0f;
+    s.dp[0] += w * (cp.p_W.x() - c.x());
+    s.dp[1] += w * (cp.p_W.y() - c.y());
+    s.dp[2] += w * (cp.p_W.z() - c.z());
+    s.w += w;
+    if (cp.sigma_m > 0.0f) s.w_known += w;
     if (cp.from_camera) {
       for (int c = 0; c < 3; ++c) s.cam[c] += cp.rgb[c];
       ++s.n_cam;
@@ -113,14 +120,18 @@ InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const
   return st;
 }
 
-Rgb ColourOctree::mean_colour(const octomap::OcTreeKey& k, bool* from_camera, Eigen::Vector3f* mean_offset) const {
+Rgb ColourOctree::mean_colour(const octomap::OcTreeKey& k, bool* from_camera, Eigen::Vector3f* mean_offset,
+                              float* sigma_m) const {
   *from_camera = false;
   if (mean_offset) mean_offset->setZero();
+  if (sigma_m) *sigma_m = 0.0f;
   const auto it = stats_.find(k);
   if (it == stats_.end()) return {128, 128, 128};
   const VoxelStats& s = it->second;
-  const std::uint32_t n = s.n_cam + s.n_grey;
-  if (mean_offset && n > 0) *mean_offset = Eigen::Vector3f(s.dp[0], s.dp[1], s.dp[2]) / static_cast<float>(n);
+  if (s.w > 0.0f) {
+    if (mean_offset) *mean_offset = Eigen::Vector3f(s.dp[0], s.dp[1], s.dp[2]) / s.w;
+    if (sigma_m && s.w_known > 0.0f) *sigma_m = 1.0f / std::sqrt(s.w_known);
+  }
   if (s.n_cam > 0) {
     *from_camera = true;
     Rgb c;
@@ -132,6 +143,14 @@ Rgb ColourOctree::mean_colour(const octomap::OcTreeKey& k, bool* from_camera, Ei
 }
 
 std::vector<MapVoxel> ColourOctree::occupied_voxels() const {
+  if (!voxel_cache_valid_) {
+    voxel_cache_ = compute_occupied_voxels();
+    voxel_cache_valid_ = true;
+  }
+  return voxel_cache_;
+}
+
+std::vector<MapVoxel> ColourOctree::compute_occupied_voxels() const {
   std::vector<MapVoxel> out;
   const int max_depth = static_cast<int>(tree_->getTreeDepth());
   bool cam = false;
@@ -152,13 +171,23 @@ std::vector<MapVoxel> ColourOctree::occupied_voxels() const {
           v.centre_W = Eigen::Vector3f(c.x(), c.y(), c.z());
           v.occupancy = occ;
           Eigen::Vector3f offset;
-          v.rgb = mean_colour(v.key, &cam, &offset);
+          v.rgb = mean_colour(v.key, &cam, &offset, &v.sigma_m);
           v.point_W = v.centre_W + offset;
           v.from_camera = cam;
           out.push_back(v);
         }
   }
-  if (params_.min_occupied_neighbours <= 0) return out;
+  if (params_.max_voxel_sigma_m > 0.0) {
+    // Voxels whose position is too uncertain: few returns, all from far (wide footprints).
+    // Voxels without returns of their own (occupied by pruning) or of unknown sigma are kept.
+    const float max_sigma = static_cast<float>(params_.max_voxel_sigma_m);
+    out.erase(std::remove_if(out.begin(), out.end(), [max_sigma](const MapVoxel& v) { return v.sigma_m > max_sigma; }),
+              out.end());
+  }
+  if (params_.min_occupied_neighbours <= 0) {
+    fit_local_surface(&out, params_.resolution_m, params_.surface_fit);
+    return out;
+  }
   // Outlier filter: a voxel with fewer than min_occupied_neighbours occupied voxels among its 26
   // neighbours is an isolated return (water-column echo, multipath), not surface.
   std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash> occupied(2 * out.size());
@@ -173,6 +202,7 @@ std::vector<MapVoxel> ColourOctree::occupied_voxels() const {
           if ((dx || dy || dz) && occupied.count(octomap::OcTreeKey(v.key[0] + dx, v.key[1] + dy, v.key[2] + dz))) ++n;
     if (n >= params_.min_occupied_neighbours) kept.push_back(v);
   }
+  fit_local_surface(&kept, params_.resolution_m, params_.surface_fit);
   return kept;
 }
 

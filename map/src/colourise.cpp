@@ -51,6 +51,12 @@ Rgb intensity_grey(float intensity, float scan_max_intensity) {
   return {v, v, v};
 }
 
+float point_sigma_m(float range_m, const ColouriseParams& params) {
+  const double sr = params.range_sigma_m + params.range_sigma_per_m * range_m;
+  const double sb = range_m * params.beam_sigma_deg * (M_PI / 180.0);
+  return static_cast<float>(std::sqrt(sr * sr + sb * sb));
+}
+
 void colourise_scan(const SonarScan& scan, const Pose& T_WSo, const CameraView* view,
                     const ColouriseParams& params, double min_range_m, double max_range_m,
                     std::vector<ColouredPoint>* out) {
@@ -74,6 +80,7 @@ void colourise_scan(const SonarScan& scan, const Pose& T_WSo, const CameraView* 
     ColouredPoint cp;
     cp.p_W = R_WSo * p_So + p_SoinW;
     cp.rgb = intensity_grey(has_intensity ? scan.intensity[i] : 0.0f, max_intensity);
+    cp.sigma_m = point_sigma_m(std::sqrt(r2), params);
     out->push_back(cp);
   }
   if (!view || !view->image || view->image->empty() || !view->intrinsics) return;

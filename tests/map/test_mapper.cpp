@@ -77,5 +77,7 @@ TEST_CASE("map params load from YAML and reject unknown keys", "[map][config]") 
   r.octree.resolution_m = 3.0;
   config::load_yaml_file(path, r);
   CHECK(r.octree.resolution_m == MapParams{}.octree.resolution_m);
-  CHECK_THROWS_AS(ColourOctree(OctreeParams{0.0}), std::invalid_argument);
+  OctreeParams bad;
+  bad.resolution_m = 0.0;
+  CHECK_THROWS_AS(ColourOctree(bad), std::invalid_argument);
 }

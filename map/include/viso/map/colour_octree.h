@@ -20,7 +20,9 @@ namespace viso::map {
 struct MapVoxel {
   octomap::OcTreeKey key;
   Eigen::Vector3f centre_W = Eigen::Vector3f::Zero();  // voxel centre
-  Eigen::Vector3f point_W = Eigen::Vector3f::Zero();   // mean of the returns in it (sub-voxel)
+  Eigen::Vector3f point_W = Eigen::Vector3f::Zero();   // mean of the returns in it (sub-voxel),
+                                                       // weighted by 1 / sigma^2
+  float sigma_m = 0.0f;      // sigma of point_W (1 / sqrt(sum of 1 / sigma^2)); 0: no returns
   Rgb rgb = {0, 0, 0};
   float occupancy = 0.0f;    // probability
   bool from_camera = false;  // colour from at least one camera observation
@@ -43,7 +45,9 @@ class ColourOctree {
   // Writes the mean colours into the octree's leaves and updates its inner nodes.
   void sync();
   // All occupied voxels at leaf resolution (pruned leaves are expanded), colours included, less
-  // isolated ones (OctreeParams::min_occupied_neighbours; map.ot keeps them).
+  // isolated ones (OctreeParams::min_occupied_neighbours) and uncertain ones
+  // (OctreeParams::max_voxel_sigma_m); map.ot keeps them all. Each point_W is then moved onto its
+  // local surface (surface_fit.h). Cached until the next insert.
   std::vector<MapVoxel> occupied_voxels() const;
   // Whether the voxel at p_W is known (observed free or occupied).
   bool is_known(const Eigen::Vector3f& p_W) const;
@@ -60,10 +64,15 @@ class ColourOctree {
   struct VoxelStats {
     float cam[3] = {0, 0, 0};
     float grey = 0;
-    float dp[3] = {0, 0, 0};
+    float dp[3] = {0, 0, 0};  // sum of w * (return - voxel centre)
+    float w = 0;              // sum of w (w = 1 / sigma^2 of the return; 1 when unknown)
+    float w_known = 0;        // the part of w from returns with a known sigma
     std::uint32_t n_cam = 0, n_grey = 0;
   };
-  Rgb mean_colour(const octomap::OcTreeKey& k, bool* from_camera, Eigen::Vector3f* mean_offset = nullptr) const;
+  std::vector<MapVoxel> compute_occupied_voxels() const;
+  // mean_offset: weighted mean of the returns relative to the voxel centre; sigma_m: its sigma.
+  Rgb mean_colour(const octomap::OcTreeKey& k, bool* from_camera, Eigen::Vector3f* mean_offset = nullptr,
+                  float* sigma_m = nullptr) const;
 
   OctreeParams params_;
   std::unique_ptr<octomap::ColorOcTree> tree_;
@@ -75,6 +84,9 @@ class ColourOctree {
   std::vector<Eigen::Vector3f> hit_points_;
   octomap::KeyRay ray_;
   size_t scans_ = 0;
+  // occupied_voxels() result, valid until the next insert (exports, metrics and renders share it).
+  mutable std::vector<MapVoxel> voxel_cache_;
+  mutable bool voxel_cache_valid_ = false;
 };
 
 }  // namespace viso::map

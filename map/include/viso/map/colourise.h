@@ -22,6 +22,7 @@ struct ColouredPoint {
   Eigen::Vector3f p_W = Eigen::Vector3f::Zero();  // point in the world frame, m
   Rgb rgb = {0, 0, 0};
   bool from_camera = false;  // true: colour from the image; false: grey from sonar intensity
+  float sigma_m = 0.0f;      // predicted position error of the return, 1 sigma, m (0: unknown)
 };
 
 // Camera image with its pose, for colouring. `image` is 8-bit grey or BGR; T_WC is world <- left
@@ -31,6 +32,13 @@ struct CameraView {
   Pose T_WC;
   const CameraIntrinsics* intrinsics = nullptr;
 };
+
+// Predicted position error (1 sigma, m) of a sonar return at range r: the range noise
+// (sigma_r0 + sigma_r_per_m r) and the footprint of the beam, r * beam_sigma, which on a surface
+// seen at incidence theta moves the echo along the beam by about r beam_sigma tan(theta)
+// (its distance to the surface by r beam_sigma sin(theta)); theta is not known per return, so the
+// worst case sin(theta) = 1 is taken: sigma^2 = sigma_range^2 + (r beam_sigma)^2.
+float point_sigma_m(float range_m, const ColouriseParams& params);
 
 // Grey level of a sonar intensity, normalised by the scan's largest intensity (0 when all are 0).
 Rgb intensity_grey(float intensity, float scan_max_intensity);

@@ -11,6 +11,10 @@ struct ColouriseParams {
   double zbuffer_margin_rel = 0.1; //   max(margin_m, margin_rel * nearest depth) is occluded
   double image_border_px = 1.0;    // pixels closer than this to the edge are not sampled
   double min_depth_m = 0.05;       // points closer to the camera than this are not coloured
+  // Sonar return error model (point_sigma_m in colourise.h), for the voxel position weights.
+  double range_sigma_m = 0.015;        // range noise at 0 m, 1 sigma
+  double range_sigma_per_m = 0.002;    // its growth per metre of range
+  double beam_sigma_deg = 0.8;         // echo direction spread within a beam's footprint, 1 sigma
 
   template <class V>
   void visit(V& v) {
@@ -20,6 +24,26 @@ struct ColouriseParams {
     v("zbuffer_margin_rel", zbuffer_margin_rel, "depth margin relative to the nearest depth in the cell");
     v("image_border_px", image_border_px, "border of the image not sampled, px");
     v("min_depth_m", min_depth_m, "minimum depth in the camera to colour a point, m");
+    v("range_sigma_m", range_sigma_m, "sonar range noise at 0 m, 1 sigma, m");
+    v("range_sigma_per_m", range_sigma_per_m, "sonar range noise growth per metre of range");
+    v("beam_sigma_deg", beam_sigma_deg, "sonar echo direction spread within a beam footprint, 1 sigma, deg");
+  }
+};
+
+// Sub-voxel surface fit of the voxel list (surface_fit.h).
+struct SurfaceFitParams {
+  double radius_m = 0.20;       // neighbourhood radius (voxel centres), m; 0: no fit
+  int min_neighbours = 8;       // occupied voxels needed in the neighbourhood (itself included)
+  double max_curvature = 0.30;  // l0 / (l0 + l1 + l2) of the weighted covariance (l0 smallest;
+                                // 1/3 for an isotropic blob, 0 for a plane)
+  double max_shift_m = 0.20;    // a projection that would move a point further is not applied
+
+  template <class V>
+  void visit(V& v) {
+    v("radius_m", radius_m, "neighbourhood radius of the local plane fit, m (0: no fit)");
+    v("min_neighbours", min_neighbours, "occupied voxels needed in the neighbourhood");
+    v("max_curvature", max_curvature, "points whose neighbourhood is less planar (l0 / sum l) are not moved");
+    v("max_shift_m", max_shift_m, "largest move of a point onto its plane, m");
   }
 };
 
@@ -38,6 +62,9 @@ struct OctreeParams {
   int prune_every_scans = 25;     // inner occupancy update + prune period (memory bound)
   int min_occupied_neighbours = 1;  // voxel list (cloud, mesh, renders, metrics): drop occupied
                                     // voxels with fewer occupied 26-neighbours (isolated echoes)
+  double max_voxel_sigma_m = 0.0;  // voxel list: drop voxels whose return mean is less certain
+                                    // than this (1 / sqrt(sum of the returns' 1/sigma^2)); 0: keep all
+  SurfaceFitParams surface_fit;     // voxel list: points moved onto their local surface
 
   template <class V>
   void visit(V& v) {
@@ -54,6 +81,9 @@ struct OctreeParams {
     v("prune_every_scans", prune_every_scans, "scans between octree prunes");
     v("min_occupied_neighbours", min_occupied_neighbours,
       "occupied voxels with fewer occupied neighbours (of 26) are left out of the voxel list as outliers; 0: keep all");
+    v("max_voxel_sigma_m", max_voxel_sigma_m,
+      "occupied voxels whose weighted return mean has a larger sigma are left out of the voxel list (too few or too uncertain returns); 0: keep all");
+    v.section("surface_fit", surface_fit, "voxel list: points projected onto their local plane (moving least squares)");
   }
 };
 
