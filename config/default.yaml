@@ -126,11 +126,11 @@ sonar:  # sonar front-end and updater (paper III-C)
       confidence: 0.999  # RANSAC confidence for the adaptive stop
       min_inliers: 8  # consensus needed to accept
       seed: 42  # sampling seed
-  point_to_plane: false  # point-to-plane residual instead of point-to-point
+  point_to_plane: true  # point-to-plane residual instead of point-to-point
   estimate_extrinsic: true  # estimate T_ISo online
   use_fej: true  # first-estimate Jacobians for the sonar rows
-  extrinsic_sigma_rad: 0.02  # prior sigma of the T_ISo rotation [rad]
-  extrinsic_sigma_m: 0.03  # prior sigma of the T_ISo translation [m]
+  extrinsic_sigma_rad: 0.005  # prior sigma of the T_ISo rotation [rad]
+  extrinsic_sigma_m: 0.01  # prior sigma of the T_ISo translation [m]
   chi2_probability: 0.95  # per-correspondence chi-square gate
   min_sigma_m: 0.01  # floor of the measurement sigma [m]
   max_correspondences: 120  # residuals per keyframe at most

@@ -63,11 +63,11 @@ TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   const viso::RunResult sio = run_mode("sio");
   REQUIRE(sio.accuracy);
   INFO("SIO: " << sio.accuracy->ate.trans.rmse << " m, " << sio.accuracy->ate.rot.rmse << " deg");
-  CHECK(sio.accuracy->ate.trans.rmse < 0.15);
+  CHECK(sio.accuracy->ate.trans.rmse < 0.06);  // 1.6 cm measured (point-to-point residual: several times more)
   const viso::RunResult viso = run_mode("viso");
   REQUIRE(viso.accuracy);
   INFO("VISO: " << viso.accuracy->ate.trans.rmse << " m, " << viso.accuracy->ate.rot.rmse << " deg");
-  CHECK(viso.accuracy->ate.trans.rmse < 0.10);
+  CHECK(viso.accuracy->ate.trans.rmse < 0.03);  // 0.3 cm measured
   REQUIRE(viso.map_metrics);
   INFO("map: " << viso.map_metrics->accuracy_mean_m << " m mean, completeness " << viso.map_metrics->completeness);
   CHECK(viso.map_metrics->accuracy_mean_m < 0.15);

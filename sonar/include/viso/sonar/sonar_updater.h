@@ -27,11 +27,18 @@ struct SonarUpdaterParams {
   SurfaceFeatureParams features;
   KeyframeParams keyframes;
   MatchParams match;
-  bool point_to_plane = false;      // residual variant (point-to-point is the paper's)
+  // Residual: point-to-plane by default. The paper's point-to-point residual between voxel means
+  // is biased on this sensor: the voxels are cut in each scan's own sonar frame, so along a
+  // surface a voxel mean moves with the sonar and the tangential part of E says "no motion"
+  // (measured on 60 s tank_normal: SIO 9.4 % of distance with point-to-point, 0.25 % with
+  // point-to-plane, which keeps only the component along the keyframe normal).
+  bool point_to_plane = true;
   bool estimate_extrinsic = true;   // T_ISo as an online state block
   bool use_fej = true;              // Jacobians at first estimates (sonar_measurement.h)
-  double extrinsic_sigma_rad = 0.02;  // its prior sigma, rotation
-  double extrinsic_sigma_m = 0.03;    // and translation
+  // Prior of a T_ISo taken from the config (a calibrated rig, as the cameras' 5 mrad / 5 mm);
+  // after the sonar-camera calibration its own covariance is used instead.
+  double extrinsic_sigma_rad = 0.005;  // its prior sigma, rotation
+  double extrinsic_sigma_m = 0.01;     // and translation
   double chi2_probability = 0.95;   // per-correspondence gate
   double min_sigma_m = 0.01;        // floor of the measurement sigma per axis [m]
   int max_correspondences = 120;    // per keyframe, evenly subsampled inliers (cost bound)
