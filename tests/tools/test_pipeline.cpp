@@ -63,7 +63,7 @@ TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   const viso::RunResult sio = run_mode("sio");
   REQUIRE(sio.accuracy);
   INFO("SIO: " << sio.accuracy->ate.trans.rmse << " m, " << sio.accuracy->ate.rot.rmse << " deg");
-  CHECK(sio.accuracy->ate.trans.rmse < 0.06);  // 1.6 cm measured (point-to-point residual: several times more)
+  CHECK(sio.accuracy->ate.trans.rmse < 0.06);  // 1.6 cm measured
   const viso::RunResult viso = run_mode("viso");
   REQUIRE(viso.accuracy);
   INFO("VISO: " << viso.accuracy->ate.trans.rmse << " m, " << viso.accuracy->ate.rot.rmse << " deg");
