@@ -113,7 +113,8 @@ InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const
   for (const auto& hk : hit_list_) tree_->updateNode(hk, true, true);
 
   ++scans_;
-  if (params_.prune_every_scans > 0 && scans_ % params_.prune_every_scans == 0) {
+  // ColorOcTree::updateInnerOccupancy does not test for an empty tree (null root) itself.
+  if (params_.prune_every_scans > 0 && scans_ % params_.prune_every_scans == 0 && tree_->getRoot()) {
     tree_->updateInnerOccupancy();
     tree_->prune();
   }
@@ -211,6 +212,7 @@ bool ColourOctree::is_known(const Eigen::Vector3f& p_W) const {
 }
 
 void ColourOctree::sync() {
+  if (!tree_->getRoot()) return;  // nothing inserted (ColorOcTree::updateInnerOccupancy needs a root)
   bool cam = false;
   for (auto it = tree_->begin_leafs(), end = tree_->end_leafs(); it != end; ++it) {
     if (!tree_->isNodeOccupied(*it)) continue;

@@ -48,7 +48,8 @@ int fit_local_surface(std::vector<MapVoxel>* voxels, double resolution_m, const 
       Eigen::Matrix3d SS = Eigen::Matrix3d::Zero();
       for (const auto& [d, w_noise] : nb) {
         const double u = std::min(1.0, (d - c).norm() / params.radius_m);
-        const double w = w_noise * std::max(std::pow(1.0 - u * u * u, 3.0), 1e-3);  // tricube
+        const double t = 1.0 - u * u * u;
+        const double w = w_noise * std::max(t * t * t, 1e-3);  // tricube
         W += w;
         S += w * d;
         SS += w * d * d.transpose();

@@ -1,6 +1,7 @@
 // Mapper plumbing: nearest image in time, parameters from YAML.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "synthetic_scene.h"
@@ -80,4 +81,15 @@ TEST_CASE("map params load from YAML and reject unknown keys", "[map][config]") 
   OctreeParams bad;
   bad.resolution_m = 0.0;
   CHECK_THROWS_AS(ColourOctree(bad), std::invalid_argument);
+}
+
+TEST_CASE("mapper: a map without any scan finishes and exports an empty map", "[map][mapper]") {
+  Mapper m(MapParams{}, test::test_camera());
+  REQUIRE_NOTHROW(m.finish());
+  CHECK(m.voxels().empty());
+  const std::string dir = (std::filesystem::temp_directory_path() / "viso_test_empty_map").string();
+  std::filesystem::create_directories(dir);
+  REQUIRE_NOTHROW(m.export_all(dir));
+  for (const char* f : {"map.ot", "map_cloud.ply", "map_mesh.ply", "map_top.png", "map_side.png"})
+    CHECK(std::filesystem::exists(std::filesystem::path(dir) / f));
 }
