@@ -60,6 +60,20 @@ int run_bench(const BenchArgs& a) {
       if (t.stats.count())
         std::printf("  %-16s n %6zu  mean %8.3f ms  p99 %8.3f ms  total %8.1f ms\n", t.stage.c_str(), t.stats.count(),
                     t.stats.mean_ms(), t.stats.p99_ms(), t.stats.total_ms());
+    // Real-time factors on one core from the stage totals: the estimator alone (what a vehicle
+    // running on decoded camera frames and sonar packets pays), with the dataset's PNG/PCD
+    // decoding added, and the map on its own.
+    double est_ms = 0, read_ms = 0, map_ms = 0;
+    for (const auto& t : r.timings) {
+      if (t.stage == "read") read_ms = t.stats.total_ms();
+      else if (t.stage == "map") map_ms = t.stats.total_ms();
+      else est_ms += t.stats.total_ms();
+    }
+    const double data_ms = 1e3 * r.sequence_s;
+    if (est_ms > 0)
+      std::printf("  real-time factor on one core: estimator %.1fx (%.1f ms per second of data); with dataset decoding %.1fx%s\n",
+                  data_ms / est_ms, 1e3 * est_ms / data_ms, data_ms / (est_ms + read_ms),
+                  map_ms > 0 ? (", map alone " + std::to_string(data_ms / map_ms).substr(0, 4) + "x").c_str() : "");
     if (r.accuracy)
       std::printf("  accuracy: translation RMSE %.4f m (%.3f %% of %.1f m), rotation RMSE %.3f deg\n",
                   r.accuracy->ate.trans.rmse, r.trans_rmse_percent, r.path_length_m, r.accuracy->ate.rot.rmse);
