@@ -13,13 +13,18 @@
 
 namespace viso::sonar::testing {
 
-inline std::vector<double> sio_pose_nees(int runs, double T, const SonarUpdaterParams& params) {
+// Per-scan NEES averaged over runs: 6-dof pose, and its orientation and position parts (3 dof).
+struct SioNees {
+  std::vector<double> pose, rot, pos;
+};
+
+inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
   const Truth tr;
   const auto sc = tank_scene();
   const Vec3 g_W(0, 0, -9.81);
   const ImuNoise noise;
   const double rate = 200.0;
-  std::vector<double> nees_sum;  // per scan index
+  SioNees sum;  // per scan index
   for (int run = 0; run < runs; ++run) {
     std::mt19937 rng(1000 + run);
     std::normal_distribution<double> nd(0.0, 1.0);
@@ -61,13 +66,25 @@ inline std::vector<double> sio_pose_nees(int runs, double T, const SonarUpdaterP
         Eigen::Matrix<double, 6, 1> e;
         e << so3_log(tr.T_WI(t).R * st.imu().value.R_WI.transpose()), tr.T_WI(t).p - st.imu().value.p_IinW;
         const Eigen::Matrix<double, 6, 6> C = st.covariance().topLeftCorner<6, 6>();
-        if (static_cast<int>(nees_sum.size()) <= scan) nees_sum.push_back(0.0);
-        nees_sum[scan++] += e.dot(C.ldlt().solve(e));
+        if (static_cast<int>(sum.pose.size()) <= scan) {
+          sum.pose.push_back(0.0);
+          sum.rot.push_back(0.0);
+          sum.pos.push_back(0.0);
+        }
+        sum.pose[scan] += e.dot(C.ldlt().solve(e));
+        sum.rot[scan] += e.head<3>().dot(C.topLeftCorner<3, 3>().ldlt().solve(e.head<3>()));
+        sum.pos[scan] += e.tail<3>().dot(C.bottomRightCorner<3, 3>().ldlt().solve(e.tail<3>()));
+        ++scan;
       }
     }
   }
-  for (double& v : nees_sum) v /= runs;
-  return nees_sum;
+  for (auto* v : {&sum.pose, &sum.rot, &sum.pos})
+    for (double& x : *v) x /= runs;
+  return sum;
+}
+
+inline std::vector<double> sio_pose_nees(int runs, double T, const SonarUpdaterParams& params) {
+  return sio_nees(runs, T, params).pose;
 }
 
 }  // namespace viso::sonar::testing

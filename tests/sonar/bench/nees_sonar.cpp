@@ -1,6 +1,7 @@
 // nees_sonar: Monte-Carlo NEES of the SIO filter (IMU + sonar updater) on the simulated tank.
 // Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m]. Prints the average NEES
-// of the 6-dof IMU pose (theta_W, p) over runs and scan times, and the 95% band of a run-mean.
+// of the 6-dof IMU pose (theta_W, p) and of its orientation and position parts over runs and scan
+// times, the 95% band of a run-mean and the share of scans inside it.
 #include <cstdio>
 #include <cstdlib>
 
@@ -16,14 +17,24 @@ int main(int argc, char** argv) {
   SonarUpdaterParams up;
   up.point_to_plane = argc > 3 && std::atoi(argv[3]) != 0;
   if (argc > 4) up.min_sigma_m = std::atof(argv[4]);
-  const std::vector<double> nees = testing::sio_pose_nees(runs, T, up);
-  double avg = 0;
-  for (double v : nees) avg += v;
-  avg /= nees.size();
-  const double lo = filter::chi2_quantile(0.025, 6 * runs) / runs, hi = filter::chi2_quantile(0.975, 6 * runs) / runs;
-  std::printf("SIO %s (min_sigma %.3f m): %d runs x %.0f s, average pose NEES %.2f (6 dof; 95%% band of a %d-run mean %.2f-%.2f)\n",
-              up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_m, runs, T, avg, runs, lo, hi);
-  for (std::size_t i = 0; i < nees.size(); i += std::max<std::size_t>(1, nees.size() / 6))
-    std::printf("  scan %3zu: NEES %.2f\n", i, nees[i]);
+  const testing::SioNees n = testing::sio_nees(runs, T, up);
+  std::printf("SIO %s (min_sigma %.3f m): %d runs x %.0f s, %zu scans\n", up.point_to_plane ? "point-to-plane" : "point-to-point",
+              up.min_sigma_m, runs, T, n.pose.size());
+  // Two-sided 95% band of a run-mean of a chi-square NEES with `dof` degrees of freedom.
+  auto report = [runs](const char* what, const std::vector<double>& v, int dof) {
+    const double lo = filter::chi2_quantile(0.025, dof * runs) / runs, hi = filter::chi2_quantile(0.975, dof * runs) / runs;
+    double avg = 0;
+    int inside = 0;
+    for (double x : v) {
+      avg += x;
+      inside += x >= lo && x <= hi;
+    }
+    avg /= v.size();
+    std::printf("  %-11s average NEES %.2f (%d dof), 95%% band %.2f-%.2f, %.1f %% of scans inside\n", what, avg, dof, lo, hi,
+                100.0 * inside / v.size());
+  };
+  report("pose", n.pose, 6);
+  report("orientation", n.rot, 3);
+  report("position", n.pos, 3);
   return 0;
 }
