@@ -40,7 +40,7 @@ frontend:  # stereo visual front-end
   clahe_clip_limit: 2  # CLAHE clip limit
   clahe_tiles_x: 8  # CLAHE tiles across
   clahe_tiles_y: 6  # CLAHE tiles down
-  clahe_for_tracking: false  # track on the CLAHE images (false: detect only)
+  clahe_for_tracking: true  # track on the CLAHE images (false: detect only)
   grid_cols: 8  # detection grid columns
   grid_rows: 5  # detection grid rows
   max_features: 150  # features tracked at most

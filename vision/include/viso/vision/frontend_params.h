@@ -12,8 +12,10 @@ struct StereoFrontendParams {
   int clahe_tiles_x = 8;
   int clahe_tiles_y = 6;
   // true: KLT runs on the CLAHE images too; false: CLAHE only for corner detection (left image,
-  // frames that detect), KLT on the raw grey images: about half the front-end's time.
-  bool clahe_for_tracking = false;
+  // frames that detect), KLT on the raw grey images, cheaper. Tracking on contrast-normalised
+  // images is what keeps the vision usable in dark water (60 s tank_dark VIO: 0.85 % of distance
+  // without, 0.48 % with; tank_normal and lake unchanged within 0.002 %).
+  bool clahe_for_tracking = true;
 
   // Grid-bucketed FAST detection: at most ceil(max_features / cells) features per cell.
   int grid_cols = 8;
