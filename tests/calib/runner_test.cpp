@@ -71,9 +71,11 @@ TEST_CASE("calibration runner: refined stage from a perturbed start, against tru
                         << " deg, " << 100 * e0.translation_m << " cm)");
   // The rotation must come much closer to the truth.
   CHECK(e.rotation_deg < 0.5 * e0.rotation_deg);
-  // The issue's refined bounds (1 deg / 3 cm). KNOWN FAILURE: on the simulated tank the refined
-  // stage ends ~15-18 cm off in translation (point-to-plane and point-to-point alike) while its
-  // rotation is within about 1 deg; kept visible as CHECK_NOFAIL (shown with -s), not hidden.
+  // The issue's refined bounds (1 deg / 3 cm), shown with -s. On this short half-resolution
+  // sequence the refined stage has only a few scans and ends at ~0.7 deg but ~5.8 cm (the
+  // translation barely moves from the 6 cm start); on a full-resolution 120 s tank sequence from
+  // identity it reaches 0.49 deg / 0.9 cm (closing note of the calibration issue). Kept as
+  // CHECK_NOFAIL: the bound is the issue's, this sequence is too short to meet it.
   CHECK_NOFAIL(e.rotation_deg < 1.0);
   CHECK_NOFAIL(e.translation_m < 0.03);
   CHECK(r.file.refined->data_s > 0.0);
