@@ -129,11 +129,13 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
      << " (folder `sequence/`, ground truth in `sequence/mav0/state_groundtruth_estimate0`).\n\n";
   md << "## Accuracy (translation RMSE m, rotation RMSE deg; 4-DoF position + yaw alignment)\n\n";
   md << eval::format_table({sr}) << "\n";
-  md << "| mode | % of distance | real-time factor | poses | warnings |\n|---|---|---|---|---|\n";
+  md << "| mode | translation RMSE, % of distance | real-time factor (wall) | poses | warnings |\n|---|---|---|---|---|\n";
   for (size_t i = 0; i < results.size(); ++i) {
     const auto& r = results[i];
-    md << "| " << modes[i] << " | " << r.trans_rmse_percent << " | " << r.realtime_factor << "x | " << r.poses << " | "
-       << r.warnings.size() << " |\n";
+    char row[256];
+    std::snprintf(row, sizeof row, "| %s | %.3f | %.1fx | %d | %zu |\n", modes[i].c_str(), r.trans_rmse_percent,
+                  r.realtime_factor, static_cast<int>(r.poses), r.warnings.size());
+    md << row;
   }
   md << "\n";
   if (plots.ok) {
