@@ -1,5 +1,7 @@
 // The config machinery: defaults written once, unknown keys and wrong types rejected by name.
 #include <catch2/catch.hpp>
+
+#include "../common/process_temp_dir.h"
 #include <filesystem>
 #include <fstream>
 
@@ -27,7 +29,7 @@ struct Outer {
   }
 };
 std::string write(const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / "viso_cfg_test.yaml";
+  const auto p = viso_test::process_temp_dir() / "viso_cfg_test.yaml";
   std::ofstream(p) << text;
   return p.string();
 }

@@ -1,6 +1,8 @@
 // The streaming reader on a small EuRoC-layout folder with the quirks of real EuRoC folders
 // (DATASET.md) and with bad input of every kind the reader promises to handle.
 #include <catch2/catch.hpp>
+
+#include "../common/process_temp_dir.h"
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -61,7 +63,7 @@ distortion_coefficients: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
 // A folder: IMU at 200 Hz for 0.5 s with three bad rows, cameras at 20 Hz with one image file
 // missing, sonar at 5 Hz (one binary and two ascii PCD files).
 fs::path make_quirky_sequence() {
-  const fs::path root = fs::temp_directory_path() / "viso_test_quirky_seq";
+  const fs::path root = viso_test::process_temp_dir() / "viso_test_quirky_seq";
   fs::remove_all(root);
   const fs::path mav = root / "mav0";
   write_text(mav / "imu0" / "sensor.yaml", kImuYaml);
@@ -129,7 +131,7 @@ TEST_CASE("sensor.yaml with the %YAML:1.0 directive and multi-line lists", "[dat
   CHECK(cam.T_BS.p.y() == Approx(0.136645400144));
   CHECK(cam.rate_hz == 20.0);
   // Round trip through the writer.
-  const std::string out = (fs::temp_directory_path() / "viso_cam_rt.yaml").string();
+  const std::string out = (viso_test::process_temp_dir() / "viso_cam_rt.yaml").string();
   write_sensor_yaml(out, cam);
   const SensorInfo back = read_sensor_yaml(out, "cam0");
   CHECK((back.T_BS.matrix() - cam.T_BS.matrix()).norm() < 1e-12);
@@ -197,7 +199,7 @@ TEST_CASE("missing or invalid sensor.yaml stops with a message naming file and k
 }
 
 TEST_CASE("a truncated PCD file is an error naming the file", "[dataset]") {
-  const fs::path p = fs::temp_directory_path() / "viso_trunc.pcd";
+  const fs::path p = viso_test::process_temp_dir() / "viso_trunc.pcd";
   SonarScan s;
   for (int i = 0; i < 100; ++i) s.points_So_m.emplace_back(i, 0, 1), s.intensity.push_back(1);
   write_pcd(p.string(), s);
@@ -207,7 +209,7 @@ TEST_CASE("a truncated PCD file is an error naming the file", "[dataset]") {
 }
 
 TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
-  const fs::path root = fs::temp_directory_path() / "viso_test_written_seq";
+  const fs::path root = viso_test::process_temp_dir() / "viso_test_written_seq";
   fs::remove_all(root);
   {
     DatasetWriter w(root.string());

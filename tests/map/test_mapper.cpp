@@ -1,5 +1,7 @@
 // Mapper plumbing: nearest image in time, parameters from YAML.
 #include <catch2/catch.hpp>
+
+#include "../common/process_temp_dir.h"
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -87,7 +89,7 @@ TEST_CASE("mapper: a map without any scan finishes and exports an empty map", "[
   Mapper m(MapParams{}, test::test_camera());
   REQUIRE_NOTHROW(m.finish());
   CHECK(m.voxels().empty());
-  const std::string dir = (std::filesystem::temp_directory_path() / "viso_test_empty_map").string();
+  const std::string dir = (viso_test::process_temp_dir() / "viso_test_empty_map").string();
   std::filesystem::create_directories(dir);
   REQUIRE_NOTHROW(m.export_all(dir));
   for (const char* f : {"map.ot", "map_cloud.ply", "map_mesh.ply", "map_top.png", "map_side.png"})

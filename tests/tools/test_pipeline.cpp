@@ -3,6 +3,8 @@
 // noise allows over 12 s; a broken frame convention, a wrong extrinsic or a diverging filter
 // breaks them by orders of magnitude.
 #include <catch2/catch.hpp>
+
+#include "../common/process_temp_dir.h"
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,16 +19,32 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// One sequence per process (ctest -j runs the cases of this binary in parallel processes, and a
+// shared folder would be written by one while another reads or removes it); removed at exit.
+struct ProcessTempDir {
+  fs::path dir;
+  ProcessTempDir() : dir(viso_test::process_temp_dir() / "pipeline") {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~ProcessTempDir() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
+const fs::path& process_dir() {
+  static const ProcessTempDir d;
+  return d.dir;
+}
+
 const std::string& short_sequence() {
   static const std::string dir = [] {
-    const fs::path d = fs::temp_directory_path() / "viso_test_pipeline_seq";
-    if (!fs::exists(d / "world" / "truth.yaml")) {
-      fs::remove_all(d);
-      viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
-      c.duration_s = 12.0;
-      c.seed = 11;
-      viso::sim::simulate_sequence(c, d.string());
-    }
+    const fs::path d = process_dir() / "seq";
+    viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+    c.duration_s = 12.0;
+    c.seed = 11;
+    viso::sim::simulate_sequence(c, d.string());
     return d.string();
   }();
   return dir;
@@ -35,7 +53,7 @@ const std::string& short_sequence() {
 viso::RunResult run_mode(const std::string& mode) {
   viso::RunOptions o;
   o.sequence = short_sequence();
-  o.out_dir = (fs::temp_directory_path() / ("viso_test_pipeline_" + mode)).string();
+  o.out_dir = (process_dir() / mode).string();
   o.config.run.mode = mode;
   o.config.run.build_map = mode == "viso";
   o.plots = false;
@@ -56,7 +74,7 @@ TEST_CASE("VIO on a short simulated tank sequence tracks the ground truth", "[pi
   REQUIRE(r.accuracy->nees);
   CHECK(r.accuracy->nees->mean_pos < 30.0);
   for (const char* f : {"trajectory.txt", "trajectory_imu.txt", "calibration.yaml", "report.json", "report.md"})
-    CHECK(fs::exists(fs::path(fs::temp_directory_path() / "viso_test_pipeline_vio") / f));
+    CHECK(fs::exists(fs::path(process_dir() / "vio") / f));
 }
 
 TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
@@ -72,7 +90,7 @@ TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   INFO("map: " << viso.map_metrics->accuracy_mean_m << " m mean, completeness " << viso.map_metrics->completeness);
   CHECK(viso.map_metrics->accuracy_mean_m < 0.15);
   CHECK(viso.map_metrics->completeness > 0.5);
-  const fs::path out = fs::temp_directory_path() / "viso_test_pipeline_viso";
+  const fs::path out = process_dir() / "viso";
   for (const char* f : {"map.ot", "map_cloud.ply", "map_mesh.ply"}) CHECK(fs::exists(out / f));
   std::ifstream in(out / "report.json");
   const auto j = nlohmann::json::parse(in);
@@ -94,7 +112,7 @@ TEST_CASE("config/default.yaml is the dump of the defaults and loads back", "[co
 }
 
 TEST_CASE("a config with an unknown key or a bad mode is refused by name", "[config]") {
-  const fs::path p = fs::temp_directory_path() / "viso_bad_config.yaml";
+  const fs::path p = viso_test::process_temp_dir() / "viso_bad_config.yaml";
   std::ofstream(p) << "run:\n  mode: vios\n";
   CHECK_THROWS_WITH(viso::load_system_config(p.string()), Catch::Contains("key 'run.mode'"));
   std::ofstream(p) << "msckf:\n  max_clone: 3\n";
