@@ -1,7 +1,7 @@
 #pragma once
 // Test-only Monte-Carlo of the SIO filter (IMU + sonar updater) on the simulated tank: each run
-// draws its initial state and IMU biases from the prior, white IMU noise at the ImuNoise
-// densities, sonar scans at 5 Hz with 1 cm range noise. Returns the 6-dof pose NEES
+// draws its initial state and IMU biases from the prior, white IMU noise and bias random walks at
+// the ImuNoise densities, sonar scans at 5 Hz with 1 cm range noise. Returns the 6-dof pose NEES
 // ([theta_W, p_IinW] of the IMU block) averaged over runs, per scan.
 #include <cmath>
 #include <random>
@@ -40,7 +40,7 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
     Eigen::Matrix<double, 15, 1> sig;
     sig << Vec3::Constant(1e-3), Vec3::Constant(1e-3), Vec3::Constant(1e-2), Vec3::Constant(3e-3),
         Vec3::Constant(3e-2);
-    const Vec3 bg = g3(3e-3), ba = g3(3e-2);
+    Vec3 bg = g3(3e-3), ba = g3(3e-2);  // then random walks at the ImuNoise densities, as the filter models
     filter::ImuState x;
     x.R_WI = so3_exp(g3(1e-3)) * tr.T_WI(0).R;
     x.p_IinW = tr.T_WI(0).p + g3(1e-3);
@@ -52,6 +52,10 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
       const TimeNs t_ns = static_cast<TimeNs>(std::llround(t * 1e9));
       ImuSample s;
       s.t_ns = t_ns;
+      if (k > 0) {
+        bg += g3(noise.gyroscope_random_walk / std::sqrt(rate));
+        ba += g3(noise.accelerometer_random_walk / std::sqrt(rate));
+      }
       s.gyro_radps = tr.w_I() + bg + g3(noise.gyroscope_noise_density * std::sqrt(rate));
       s.accel_mps2 = tr.T_WI(t).R.transpose() * (tr.a_W(t) - g_W) + ba +
                      g3(noise.accelerometer_noise_density * std::sqrt(rate));
