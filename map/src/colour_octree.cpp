@@ -185,26 +185,25 @@ std::vector<MapVoxel> ColourOctree::compute_occupied_voxels() const {
     out.erase(std::remove_if(out.begin(), out.end(), [max_sigma](const MapVoxel& v) { return v.sigma_m > max_sigma; }),
               out.end());
   }
-  if (params_.min_occupied_neighbours <= 0) {
-    fit_local_surface(&out, params_.resolution_m, params_.surface_fit);
-    return out;
+  if (params_.min_occupied_neighbours > 0) {
+    // Outlier filter: a voxel with fewer than min_occupied_neighbours occupied voxels among its 26
+    // neighbours is an isolated return (water-column echo, multipath), not surface.
+    std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash> occupied(2 * out.size());
+    for (const auto& v : out) occupied.insert(v.key);
+    std::vector<MapVoxel> kept;
+    kept.reserve(out.size());
+    for (const auto& v : out) {
+      int n = 0;
+      for (int dx = -1; dx <= 1 && n < params_.min_occupied_neighbours; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz)
+            if ((dx || dy || dz) && occupied.count(octomap::OcTreeKey(v.key[0] + dx, v.key[1] + dy, v.key[2] + dz))) ++n;
+      if (n >= params_.min_occupied_neighbours) kept.push_back(v);
+    }
+    out.swap(kept);
   }
-  // Outlier filter: a voxel with fewer than min_occupied_neighbours occupied voxels among its 26
-  // neighbours is an isolated return (water-column echo, multipath), not surface.
-  std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash> occupied(2 * out.size());
-  for (const auto& v : out) occupied.insert(v.key);
-  std::vector<MapVoxel> kept;
-  kept.reserve(out.size());
-  for (const auto& v : out) {
-    int n = 0;
-    for (int dx = -1; dx <= 1 && n < params_.min_occupied_neighbours; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz)
-          if ((dx || dy || dz) && occupied.count(octomap::OcTreeKey(v.key[0] + dx, v.key[1] + dy, v.key[2] + dz))) ++n;
-    if (n >= params_.min_occupied_neighbours) kept.push_back(v);
-  }
-  fit_local_surface(&kept, params_.resolution_m, params_.surface_fit);
-  return kept;
+  fit_local_surface(&out, params_.resolution_m, params_.surface_fit);
+  return out;
 }
 
 bool ColourOctree::is_known(const Eigen::Vector3f& p_W) const {

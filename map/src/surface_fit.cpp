@@ -63,7 +63,7 @@ int fit_local_surface(std::vector<MapVoxel>* voxels, double resolution_m, const 
       ok = sum > 0.0 && l(0) / sum <= params.max_curvature;
       if (!ok) break;
       const Eigen::Vector3d nrm = es.eigenvectors().col(0);
-      c = -nrm.dot(-mu) * nrm;  // projection of the point (origin) onto the plane
+      c = nrm.dot(mu) * nrm;  // projection of the point (origin) onto the plane through mu
     }
     if (!ok || c.norm() > params.max_shift_m) continue;
     fitted[i] = (p0 + c).cast<float>();

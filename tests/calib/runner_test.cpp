@@ -4,8 +4,9 @@
 // written and read back.
 #include <catch2/catch.hpp>
 
+#include "../common/process_temp_dir.h"
+
 #include <filesystem>
-#include <unistd.h>
 
 #include "viso/calib/calibration_yaml.h"
 #include "viso/sim/presets.h"
@@ -16,17 +17,6 @@ namespace fs = std::filesystem;
 using namespace viso;
 
 namespace {
-
-struct TempDir {
-  std::string dir;
-  TempDir() : dir((fs::temp_directory_path() / ("viso_calib_runner_" + std::to_string(::getpid()))).string()) {
-    fs::remove_all(dir);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
 
 sim::SimConfig small_tank(double seconds) {
   sim::SimConfig c = sim::make_preset("tank_normal");
@@ -41,7 +31,7 @@ sim::SimConfig small_tank(double seconds) {
 }  // namespace
 
 TEST_CASE("calibration runner: refined stage from a perturbed start, against truth", "[calib][runner]") {
-  TempDir tmp;
+  const viso_test::ScopedTempDir tmp("calib_runner");
   const std::string seq = tmp.dir + "/seq", out = tmp.dir + "/out";
   sim::simulate_sequence(small_tank(VISO_RUNNER_SECONDS), seq);
   const auto truth = read_truth_T_C0So(seq);

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <string>
 #include <unordered_map>
-#include <unistd.h>
+#include "../common/process_temp_dir.h"
 #include <vector>
 
 #include "viso/sim/presets.h"
@@ -100,10 +100,9 @@ inline SimConfig small_config(double duration_s) {
   return c;
 }
 
+// A folder of this process's own (process_temp_dir.h), emptied; the sequence writer creates it.
 inline std::string temp_dir(const std::string& name) {
-  // One folder per process: ctest -j runs the cases of this binary in parallel processes.
-  const auto p = std::filesystem::temp_directory_path() /
-                 ("viso_test_sim_" + name + "_" + std::to_string(static_cast<long long>(::getpid())));
+  const auto p = viso_test::process_temp_dir() / ("sim_" + name);
   std::filesystem::remove_all(p);
   return p.string();
 }

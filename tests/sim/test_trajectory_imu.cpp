@@ -3,7 +3,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <unistd.h>
+
+#include "../common/process_temp_dir.h"
 
 #include "viso/core/config.h"
 
@@ -117,7 +118,7 @@ TEST_CASE("IMU white noise and bias random walk follow the noise densities", "[s
 }
 
 TEST_CASE("a TUM trajectory is splined with exact derivatives and held still at the start", "[sim][trajectory]") {
-  const std::string path = "/tmp/viso_test_sim_traj_" + std::to_string(::getpid()) + ".tum";
+  const std::string path = (viso_test::process_temp_dir() / "traj.tum").string();
   {
     std::ofstream o(path);
     o << "# t x y z qx qy qz qw\n";
@@ -152,7 +153,7 @@ TEST_CASE("a TUM trajectory is splined with exact derivatives and held still at 
 TEST_CASE("the simulator configuration round-trips through YAML and rejects unknown keys", "[sim][config]") {
   SimConfig c = make_preset("tank_blackout");
   c.camera.baseline_m = 0.2;
-  const std::string path = "/tmp/viso_test_sim_cfg_" + std::to_string(::getpid()) + ".yaml";
+  const std::string path = (viso_test::process_temp_dir() / "sim_cfg.yaml").string();
   { std::ofstream(path) << config::dump_yaml(c); }
   SimConfig d;  // defaults, then the file
   config::load_yaml_file(path, d);

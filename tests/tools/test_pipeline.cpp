@@ -19,22 +19,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// One sequence per process (ctest -j runs the cases of this binary in parallel processes, and a
-// shared folder would be written by one while another reads or removes it); removed at exit.
-struct ProcessTempDir {
-  fs::path dir;
-  ProcessTempDir() : dir(viso_test::process_temp_dir() / "pipeline") {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~ProcessTempDir() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
-
-const fs::path& process_dir() {
-  static const ProcessTempDir d;
+// One sequence per process (a shared folder would be written by one case while another reads or
+// removes it), removed at exit.
+fs::path process_dir() {
+  static const viso_test::ScopedTempDir d("pipeline");
   return d.dir;
 }
 

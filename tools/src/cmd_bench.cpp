@@ -70,10 +70,12 @@ int run_bench(const BenchArgs& a) {
       else est_ms += t.stats.total_ms();
     }
     const double data_ms = 1e3 * r.sequence_s;
-    if (est_ms > 0)
-      std::printf("  real-time factor on one core: estimator %.1fx (%.1f ms per second of data); with dataset decoding %.1fx%s\n",
-                  data_ms / est_ms, 1e3 * est_ms / data_ms, data_ms / (est_ms + read_ms),
-                  map_ms > 0 ? (", map alone " + std::to_string(data_ms / map_ms).substr(0, 4) + "x").c_str() : "");
+    if (est_ms > 0) {
+      std::printf("  real-time factor on one core: estimator %.1fx (%.1f ms per second of data); with dataset decoding %.1fx",
+                  data_ms / est_ms, 1e3 * est_ms / data_ms, data_ms / (est_ms + read_ms));
+      if (map_ms > 0) std::printf(", map alone %.2fx", data_ms / map_ms);
+      std::printf("\n");
+    }
     if (r.accuracy)
       std::printf("  accuracy: translation RMSE %.4f m (%.3f %% of %.1f m), rotation RMSE %.3f deg\n",
                   r.accuracy->ate.trans.rmse, r.trans_rmse_percent, r.path_length_m, r.accuracy->ate.rot.rmse);
