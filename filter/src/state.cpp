@@ -120,8 +120,25 @@ static void add_noise(const LinearSystem& ls, Eigen::MatrixXd& S) {
 }
 
 double State::mahalanobis2(const LinearSystem& ls) const {
-  const Eigen::MatrixXd PHt = P_times_Ht(ls);
-  Eigen::MatrixXd S = H_P_Ht(ls, PHt);
+  // The test needs only the covariance of the blocks the measurement involves: gather it once
+  // and form S = H P_bb H^T + R with two full-size products (the dim x rows P H^T of update()
+  // would be wasted here, and a product per block pair is dominated by call overhead).
+  if (ls.H.cols() != ls.cols() || ls.H.rows() != ls.rows())
+    throw std::runtime_error("State::mahalanobis2: H does not match the blocks / residual");
+  const int n = ls.cols();
+  Eigen::MatrixXd P_bb(n, n);
+  int ci = 0;
+  for (const StateBlock* bi : ls.blocks) {
+    int cj = 0;
+    for (const StateBlock* bj : ls.blocks) {
+      P_bb.block(ci, cj, bi->size(), bj->size()) = P_.block(bi->offset(), bj->offset(), bi->size(), bj->size());
+      cj += bj->size();
+    }
+    ci += bi->size();
+  }
+  const Eigen::MatrixXd HP = ls.H * P_bb;
+  Eigen::MatrixXd S(ls.rows(), ls.rows());
+  S.noalias() = HP * ls.H.transpose();
   add_noise(ls, S);
   Eigen::LLT<Eigen::MatrixXd> llt(S);
   if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
