@@ -53,6 +53,7 @@ frontend:  # stereo visual front-end
   klt_levels: 2  # KLT pyramid levels above full resolution
   klt_iterations: 15  # KLT iterations per level
   klt_epsilon: 0.03  # KLT convergence step, px
+  temporal_fb_check: true  # forward-backward check of temporal KLT matches
   fb_threshold_px: 0.5  # forward-backward check limit, px
   klt_max_error: 20  # KLT photometric limit, mean abs grey difference (0: off)
   stereo_fb_check: false  # forward-backward check of stereo matches too

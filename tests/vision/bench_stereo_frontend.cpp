@@ -99,5 +99,15 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
   StereoFrontendParams no_clahe = lean;
   no_clahe.use_clahe = false;
   run("lean without CLAHE", no_clahe);
+  StereoFrontendParams no_fb = defaults;
+  no_fb.temporal_fb_check = false;
+  run("no temporal forward-backward check (temporal_fb_check: false)", no_fb);
+  StereoFrontendParams few_iter = no_fb;
+  few_iter.klt_iterations = 8;
+  few_iter.klt_epsilon = 0.05;
+  run("no temporal FB, KLT 8 iterations, epsilon 0.05 px", few_iter);
+  StereoFrontendParams small_win = few_iter;
+  small_win.klt_window_px = 11;
+  run("no temporal FB, KLT 8 iterations, epsilon 0.05 px, 11 px window", small_win);
   cv::setNumThreads(threads_before);
 }

@@ -36,6 +36,9 @@ TEST_CASE("front-end: stereo matches and temporal tracks follow the true geometr
     params.stereo_fb_check = false;
     params.max_features = 150;
   }
+  SECTION("no temporal forward-backward check: RANSAC alone keeps the tracks right") {
+    params.temporal_fb_check = false;
+  }
   StereoFrontend fe(params, sc.rig());
   const Pose T_C0C1 = sc.T_C0C1();
   std::map<std::uint64_t, Eigen::Vector2d> last_px;  // id -> cam0 pixel in the previous frame
@@ -210,7 +213,8 @@ TEST_CASE("front-end: forward-backward and epipolar checks drop matches on chang
   const cv::Rect core(box.x + 12, box.y + 12, box.width - 24, box.height - 24);
   StereoFrontendParams p;
   p.use_ransac = false;
-  p.stereo_fb_check = true;  // the check under test (off by default for speed)
+  p.stereo_fb_check = true;  // the checks under test
+  p.temporal_fb_check = true;
   p.clahe_for_tracking = true;
   StereoFrontend fe(p, sc.rig());
   FrameTracks tr;

@@ -73,10 +73,17 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   // Forward-backward: track the result back to k-1 and require it to land where it started.
   // The backward search is seeded by the reversed prediction, not by the answer (which would
   // let it settle on the start point however wrong the forward match was).
+  // Without it (temporal_fb_check: false) the RANSAC below and the updater's gate are the only
+  // outlier checks of temporal tracks.
   pts_c_.resize(n);
   for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (pts_a_[i] - pred_[i]);
-  cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
-                           p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (p_.temporal_fb_check) {
+    cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
+                             p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+  } else {
+    status_back_.assign(n, 1);
+    pts_c_ = pts_a_;
+  }
   const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
   src_index_.clear();
   xy_prev_.clear();

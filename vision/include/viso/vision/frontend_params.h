@@ -32,6 +32,7 @@ struct StereoFrontendParams {
   int klt_levels = 2;  // pyramid levels above the full image (search range ~ window * 2^levels)
   int klt_iterations = 15;
   double klt_epsilon = 0.03;
+  bool temporal_fb_check = true;  // track each temporal match back to the previous image
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
   double klt_max_error = 20.0;   // mean absolute grey difference of the matched windows (0: off)
   bool stereo_fb_check = false;  // also check left->right matches forward-backward
@@ -72,6 +73,7 @@ struct StereoFrontendParams {
     v("klt_levels", klt_levels, "KLT pyramid levels above full resolution");
     v("klt_iterations", klt_iterations, "KLT iterations per level");
     v("klt_epsilon", klt_epsilon, "KLT convergence step, px");
+    v("temporal_fb_check", temporal_fb_check, "forward-backward check of temporal KLT matches");
     v("fb_threshold_px", fb_threshold_px, "forward-backward check limit, px");
     v("klt_max_error", klt_max_error, "KLT photometric limit, mean abs grey difference (0: off)");
     v("stereo_fb_check", stereo_fb_check, "forward-backward check of stereo matches too");
