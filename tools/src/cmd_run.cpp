@@ -28,6 +28,9 @@ void print_summary(const RunResult& r, const std::string& out) {
     std::printf("  accuracy (%s aligned): translation RMSE %.4f m (%.3f %% of %.1f m), rotation RMSE %.3f deg\n",
                 eval::alignment_name(r.accuracy->paired.alignment), r.accuracy->ate.trans.rmse, r.trans_rmse_percent,
                 r.path_length_m, r.accuracy->ate.rot.rmse);
+  if (r.accuracy && r.accuracy->paired.alignment != eval::Alignment::kSE3 && r.path_length_m > 0)
+    std::printf("  accuracy (se3 aligned): translation RMSE %.4f m (%.3f %%), rotation RMSE %.3f deg\n",
+                r.trans_rmse_se3_m, 100.0 * r.trans_rmse_se3_m / r.path_length_m, r.rot_rmse_se3_deg);
   if (r.map_metrics)
     std::printf("  map: accuracy mean %.3f m, median %.3f m, completeness %.1f %%, colour error %.1f\n",
                 r.map_metrics->accuracy_mean_m, r.map_metrics->accuracy_median_m, 100 * r.map_metrics->completeness,

@@ -79,6 +79,10 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
     j["accuracy"] = eval::to_json(*r.accuracy);
     j["accuracy"]["path_length_m"] = r.path_length_m;
     j["accuracy"]["trans_rmse_percent_of_path"] = r.trans_rmse_percent;
+    j["accuracy"]["se3_aligned"] = {{"trans_rmse_m", r.trans_rmse_se3_m},
+                                    {"trans_rmse_percent_of_path",
+                                     r.path_length_m > 0 ? 100.0 * r.trans_rmse_se3_m / r.path_length_m : 0.0},
+                                    {"rot_rmse_deg", r.rot_rmse_se3_deg}};
   }
   if (r.map_metrics) {
     const auto& m = *r.map_metrics;
@@ -263,6 +267,15 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
       const auto& P = r.accuracy->paired.T_ref;
       for (size_t i = 1; i < P.size(); ++i) r.path_length_m += (P[i].p - P[i - 1].p).norm();
       r.trans_rmse_percent = r.path_length_m > 0 ? 100.0 * r.accuracy->ate.trans.rmse / r.path_length_m : 0.0;
+      r.trans_rmse_se3_m = r.accuracy->ate.trans.rmse;
+      r.rot_rmse_se3_deg = r.accuracy->ate.rot.rmse;
+      if (ep.align != "se3") {
+        eval::EvalParams ep_se3 = ep;
+        ep_se3.align = "se3";
+        const eval::MethodResult se3 = eval::evaluate(gt, traj, r.mode, ep_se3);
+        r.trans_rmse_se3_m = se3.ate.trans.rmse;
+        r.rot_rmse_se3_deg = se3.ate.rot.rmse;
+      }
       if (opt.plots) {
         eval::SequenceReport sr;
         sr.sequence = fs::path(opt.sequence).filename().string();

@@ -37,6 +37,9 @@ struct RunResult {
   std::optional<eval::MethodResult> accuracy;  // against ground truth when present
   double path_length_m = 0.0;                  // of the ground truth over the estimate's span
   double trans_rmse_percent = 0.0;             // translation RMSE / path length * 100
+  // The same errors after a full SE(3) alignment (the VIO/VISO runs align 4-DoF by default:
+  // position and yaw, the directions a VIO cannot observe); for the SIO run, equal to the above.
+  double trans_rmse_se3_m = 0.0, rot_rmse_se3_deg = 0.0;
   std::optional<map::MapMetrics> map_metrics;  // against world/mesh.ply when present
   std::vector<std::string> warnings;           // data skipped, vision lost, ...
   std::vector<std::string> outputs;            // files written, relative to out_dir
