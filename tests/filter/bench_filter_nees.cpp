@@ -1,5 +1,5 @@
 // Monte-Carlo NEES and timing benchmark of the VIO filter on the feature-level synthetic world:
-//   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.95]
+//   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.95] [online_calibration=1] [first_seed=100]
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
 // the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame.
 #include <algorithm>
@@ -19,14 +19,16 @@ int main(int argc, char** argv) {
   if (argc > 3) fp.use_fej = std::atoi(argv[3]) != 0;
   vision::MsckfParams mp;
   if (argc > 4) mp.chi2_probability = std::atof(argv[4]);
+  const int seed0 = argc > 6 ? std::atoi(argv[6]) : 100;  // seeds seed0 .. seed0 + runs - 1
+  if (argc > 5) mp.calibrate_extrinsics = mp.calibrate_time_offset = std::atoi(argv[5]) != 0;
   std::vector<test::VioRunResult> res;
   std::vector<double> times, cpu;
   for (int s = 0; s < runs; ++s) {
     test::SimConfig cfg;
     cfg.duration_s = duration;
-    cfg.seed = 100 + s;
+    cfg.seed = seed0 + s;
     const test::SimFeatureWorld world(cfg);
-    res.push_back(test::run_vio(world, fp, mp, 100 + s));
+    res.push_back(test::run_vio(world, fp, mp, seed0 + s));
     times.insert(times.end(), res.back().update_ms.begin(), res.back().update_ms.end());
     cpu.insert(cpu.end(), res.back().update_cpu_ms.begin(), res.back().update_cpu_ms.end());
     std::printf("run %2d: final err p %.3f m theta %.3f deg, mean NEES p %.2f theta %.2f, td %.4f s, updates %lld gated %lld failed %lld\n",
@@ -54,6 +56,25 @@ int main(int argc, char** argv) {
     above_th += nt > hi;
     avg_p += np / T;
     avg_th += nt / T;
+  }
+  // The curves' summary: run-averaged NEES, averaged over time bins (where it leaves the band).
+  const double bin_s = std::max(1.0, duration / 15.0);
+  std::printf("time bins of %.1f s: t_s  NEES_p  NEES_theta (band [%.2f, %.2f])  NEES_tilt (2 dof)  NEES_yaw (1 dof)\n",
+              bin_s, lo, hi);
+  for (double b0 = 0; b0 < duration; b0 += bin_s) {
+    double sp = 0, st = 0, stilt = 0, syaw = 0;
+    int cnt = 0;
+    for (std::size_t k = 0; k < T; ++k) {
+      if (res[0].t_s[k] < b0 || res[0].t_s[k] >= b0 + bin_s) continue;
+      for (const auto& r : res) {
+        sp += r.nees_p[k] / runs;
+        st += r.nees_theta[k] / runs;
+        stilt += r.nees_tilt[k] / runs;
+        syaw += r.nees_yaw[k] / runs;
+      }
+      ++cnt;
+    }
+    if (cnt > 0) std::printf("  %5.1f  %6.2f  %6.2f  %6.2f  %6.2f\n", b0, sp / cnt, st / cnt, stilt / cnt, syaw / cnt);
   }
   auto summary = [](std::vector<double> v, double* mean, double* p99) {
     std::sort(v.begin(), v.end());

@@ -65,6 +65,10 @@ VioRunResult run_vio(const SimFeatureWorld& world, const filter::FilterParams& f
       out.t_s.push_back(ns_to_sec(ib.t_ns));
       out.nees_theta.push_back(e_th.dot(Pth.ldlt().solve(e_th)));
       out.nees_p.push_back(e_p.dot(Pp.ldlt().solve(e_p)));
+      // Split of the orientation error: about world z (yaw, unobservable) and tilt (roll/pitch).
+      out.nees_yaw.push_back(e_th.z() * e_th.z() / Pth(2, 2));
+      const Eigen::Matrix2d Ptilt = Pth.topLeftCorner<2, 2>();
+      out.nees_tilt.push_back(e_th.head<2>().dot(Ptilt.ldlt().solve(e_th.head<2>())));
       out.err_p_m.push_back(e_p.norm());
       out.err_theta_rad.push_back(e_th.norm());
       out.sigma_p_m.push_back(std::sqrt(Pp.trace()));

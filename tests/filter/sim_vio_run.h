@@ -10,7 +10,7 @@
 namespace viso::test {
 
 struct VioRunResult {
-  std::vector<double> t_s, nees_p, nees_theta, err_p_m, err_theta_rad, sigma_p_m, update_ms, update_cpu_ms;
+  std::vector<double> t_s, nees_p, nees_theta, nees_yaw, nees_tilt, err_p_m, err_theta_rad, sigma_p_m, update_ms, update_cpu_ms;
   double td_est_s = 0.0;
   long long pose_callbacks = 0;
   long long zupts = 0;
