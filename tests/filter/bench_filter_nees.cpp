@@ -1,5 +1,6 @@
 // Monte-Carlo NEES and timing benchmark of the VIO filter on the feature-level synthetic world:
 //   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.95] [online_calibration=1] [first_seed=100]
+//   [max_tracks] (0: no features, the IMU propagation's own consistency)
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
 // the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame.
 #include <algorithm>
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
     test::SimConfig cfg;
     cfg.duration_s = duration;
     cfg.seed = seed0 + s;
+    if (argc > 7) cfg.max_tracks = std::atoi(argv[7]);
     const test::SimFeatureWorld world(cfg);
     res.push_back(test::run_vio(world, fp, mp, seed0 + s));
     times.insert(times.end(), res.back().update_ms.begin(), res.back().update_ms.end());
