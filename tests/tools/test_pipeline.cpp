@@ -58,6 +58,9 @@ TEST_CASE("VIO on a short simulated tank sequence tracks the ground truth", "[pi
   CHECK(r.accuracy->ate.trans.rmse < 0.10);
   CHECK(r.accuracy->ate.rot.rmse < 2.0);
   CHECK(r.poses > 150);
+  // The SE(3) figure: a superset of the 4-DoF alignment fits the positions at least as well.
+  CHECK(r.trans_rmse_se3_m > 0.0);
+  CHECK(r.trans_rmse_se3_m <= r.accuracy->ate.trans.rmse * (1 + 1e-9));
   // The filter's own uncertainty must cover its error (NEES of position, 3 DoF).
   REQUIRE(r.accuracy->nees);
   CHECK(r.accuracy->nees->mean_pos < 30.0);
