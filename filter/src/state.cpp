@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <stdexcept>
+#include <string>
 
 namespace viso::filter {
 
@@ -119,12 +120,17 @@ static void add_noise(const LinearSystem& ls, Eigen::MatrixXd& S) {
   else S.diagonal().array() += ls.noise_var;
 }
 
+// A linear system's H must have a column per block entry and a row per residual.
+static void check_shape(const LinearSystem& ls, const char* what) {
+  if (ls.H.cols() != ls.cols() || ls.H.rows() != ls.rows())
+    throw std::runtime_error(std::string(what) + ": H does not match the blocks / residual");
+}
+
 double State::mahalanobis2(const LinearSystem& ls) const {
   // The test needs only the covariance of the blocks the measurement involves: gather it once
   // and form S = H P_bb H^T + R with two full-size products (the dim x rows P H^T of update()
   // would be wasted here, and a product per block pair is dominated by call overhead).
-  if (ls.H.cols() != ls.cols() || ls.H.rows() != ls.rows())
-    throw std::runtime_error("State::mahalanobis2: H does not match the blocks / residual");
+  check_shape(ls, "State::mahalanobis2");
   const int n = ls.cols();
   Eigen::MatrixXd P_bb(n, n);
   int ci = 0;
@@ -150,8 +156,7 @@ UpdateResult State::update(const LinearSystem& ls, double chi2_limit, bool josep
   res.rows = ls.rows();
   res.chi2_limit = chi2_limit;
   if (ls.rows() == 0) return res;
-  if (ls.H.cols() != ls.cols() || ls.H.rows() != ls.rows())
-    throw std::runtime_error("State::update: H does not match the blocks / residual");
+  check_shape(ls, "State::update");
   const Eigen::MatrixXd PHt = P_times_Ht(ls);
   Eigen::MatrixXd S = H_P_Ht(ls, PHt);
   add_noise(ls, S);

@@ -75,9 +75,9 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   // let it settle on the start point however wrong the forward match was).
   // Without it (temporal_fb_check: false) the RANSAC below and the updater's gate are the only
   // outlier checks of temporal tracks.
-  pts_c_.resize(n);
-  for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (pts_a_[i] - pred_[i]);
   if (p_.temporal_fb_check) {
+    pts_c_.resize(n);
+    for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (pts_a_[i] - pred_[i]);
     cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
                              p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
   } else {
