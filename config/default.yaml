@@ -107,6 +107,8 @@ sonar:  # sonar front-end and updater (paper III-C)
     min_planarity: 0.3  # minimum planarity (l2 - l3) / l1 of the neighbourhood
     range_sigma_m: 0.02  # sonar range noise, 1 sigma [m]
     bearing_sigma_rad: 0.004  # sonar bearing noise, 1 sigma [rad]
+    max_curvature_per_m: 0  # largest surface curvature kept [1/m] (0: tangent planes only)
+    curvature_min_f: 10  # F statistic of the quadric against the plane needed to keep the curvature
   keyframes:  # sonar keyframes
     max_keyframes: 4  # sonar keyframes kept (K)
     min_translation_m: 0.3  # keyframe distance [m]

@@ -42,16 +42,24 @@ PlaneResidual point_to_plane_residual(const Pose& T_WIk, const Pose& T_WIi, cons
   const PointResidual p = point_to_point_residual(T_WIk, T_WIi, T_ISo, f_k, f_i);
   const Vec3 n_I = T_ISo.R * f_k.n_So;
   const Vec3 n_W = T_WIk.R * n_I;
+  const Mat3 M_I = T_ISo.R * f_k.curvature_So * T_ISo.R.transpose();
+  const Mat3 M_W = T_WIk.R * M_I * T_WIk.R.transpose();
+  // Distance of the current point to keyframe k's surface, to second order: q_i lies on it when
+  // n^T (q_i - q_k) = (q_i - q_k)^T M (q_i - q_k) / 2, i.e. e = n^T E + E^T M E / 2 = 0 with
+  // E = q_k - q_i (the paper's point-to-plane error when M = 0).
+  const Vec3 a_W = M_W * p.E;
   PlaneResidual r;
-  r.e = n_W.dot(p.E);
-  // d n_W: dtheta_W of clone k gives -[n_W]x, dtheta_I of the extrinsic -R_WIk [n_I]x.
-  const Eigen::RowVector3d Et = p.E.transpose();
-  r.d_e_d_Tk = n_W.transpose() * p.d_E_d_Tk;
-  r.d_e_d_Tk.head<3>() += -Et * skew(n_W);
-  r.d_e_d_Ti = n_W.transpose() * p.d_E_d_Ti;
-  r.d_e_d_TISo = n_W.transpose() * p.d_E_d_TISo;
-  r.d_e_d_TISo.head<3>() += -Et * T_WIk.R * skew(n_I);
-  r.var = n_W.dot(p.cov * n_W);
+  r.e = n_W.dot(p.E) + 0.5 * p.E.dot(a_W);
+  const Eigen::RowVector3d g = (n_W + a_W).transpose();
+  // Rotating clone k by dtheta_W turns n_W by dtheta x n_W and M_W by [dtheta]x M - M [dtheta]x:
+  // d e = (n_W x E + a_W x E)^T dtheta; likewise in the IMU frame for the extrinsic.
+  r.d_e_d_Tk = g * p.d_E_d_Tk;
+  r.d_e_d_Tk.head<3>() += (n_W + a_W).cross(p.E).transpose();
+  r.d_e_d_Ti = g * p.d_E_d_Ti;
+  r.d_e_d_TISo = g * p.d_E_d_TISo;
+  const Vec3 E_I = T_WIk.R.transpose() * p.E;
+  r.d_e_d_TISo.head<3>() += (n_I + M_I * E_I).cross(E_I).transpose();
+  r.var = g * p.cov * g.transpose();
   return r;
 }
 

@@ -1,6 +1,8 @@
 #include "viso/sonar/surface_features.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 
 #include "viso/sonar/voxel_grid.h"
@@ -17,6 +19,52 @@ Eigen::Matrix3d sonar_noise_covariance(const Eigen::Vector3d& p_So, double range
   return range_sigma_m * range_sigma_m * uu +
          s_across * s_across * (Eigen::Matrix3d::Identity() - uu);
 }
+
+namespace {
+
+// Least-squares quadric height h(x, y) = a + b1 x + b2 y + c11 x^2 + c12 x y + c22 y^2 along the
+// normal n over the tangent axes (u1, u2) of the n_points neighbourhood centred at m; returns the
+// curvature matrix U Hess(h) U^T (the same everywhere on a quadric; the PCA plane makes the
+// slope small, and it is not modelled), its eigenvalues clamped to +-kappa_max.
+Eigen::Matrix3d fit_curvature(const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint32_t>& order,
+                              const std::vector<VoxelGrid::Cell>& cells, const int* nb, int n_nb,
+                              const Eigen::Vector3d& m, const Eigen::Vector3d& n, const Eigen::Vector3d& u1,
+                              const Eigen::Vector3d& u2, double plane_rss, int n_points, double min_f,
+                              double kappa_max) {
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  double zz = 0.0;
+  for (int k = 0; k < n_nb; ++k)
+    for (std::uint32_t j = cells[nb[k]].begin; j < cells[nb[k]].end; ++j) {
+      const Eigen::Vector3d d = pts[order[j]].cast<double>() - m;
+      const double x = u1.dot(d), y = u2.dot(d);
+      Eigen::Matrix<double, 6, 1> row;
+      row << 1.0, x, y, x * x, x * y, y * y;
+      A.noalias() += row * row.transpose();
+      const double z = n.dot(d);
+      b.noalias() += row * z;
+      zz += z * z;
+    }
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);
+  const Eigen::Matrix<double, 6, 1> c = ldlt.solve(b);
+  if (ldlt.info() != Eigen::Success || !c.allFinite()) return Eigen::Matrix3d::Zero();
+  // Keep the curvature only where the quadric's three extra terms reduce the residual sum of
+  // squares about the PCA plane (plane_rss) significantly (F test): on a plane the sensor noise
+  // would fit a spurious one.
+  const double quad_rss = std::max(zz - c.dot(b), 1e-300);
+  const double F = (plane_rss - quad_rss) / 3.0 / (quad_rss / std::max(1, n_points - 6));
+  if (!(F > min_f)) return Eigen::Matrix3d::Zero();
+  Eigen::Matrix2d H;
+  H << 2.0 * c(3), c(4), c(4), 2.0 * c(5);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eh(H);
+  const Eigen::Vector2d kappa = eh.eigenvalues().cwiseMax(-kappa_max).cwiseMin(kappa_max);
+  Eigen::Matrix<double, 3, 2> U;
+  U << u1, u2;
+  const Eigen::Matrix<double, 3, 2> V = U * eh.eigenvectors();
+  return V * kappa.asDiagonal() * V.transpose();
+}
+
+}  // namespace
 
 std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Vector3f>& pts,
                                                      const SurfaceFeatureParams& prm) {
@@ -73,6 +121,9 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     f.n_So = es.eigenvectors().col(0).normalized();
     if (f.n_So.dot(f.p_So) > 0.0) f.n_So = -f.n_So;  // towards the sonar origin
     f.planarity = planarity;
+    if (prm.max_curvature_per_m > 0.0)
+      f.curvature_So = fit_curvature(pts, order, cells, nb, n_nb, o + mean_nb, f.n_So, es.eigenvectors().col(1),
+                                     es.eigenvectors().col(2), ev(0) * count, count, prm.curvature_min_f, prm.max_curvature_per_m);
     // Where the voxel cuts the surface differs between scans, so the spread of its points is
     // part of the uncertainty of the mean (mostly tangential on a plane); the sensor noise
     // averages over the voxel's points.

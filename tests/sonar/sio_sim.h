@@ -16,6 +16,8 @@ namespace viso::sonar::testing {
 // Per-scan NEES averaged over runs: 6-dof pose, and its orientation and position parts (3 dof).
 struct SioNees {
   std::vector<double> pose, rot, pos;
+  double chi2_sum = 0.0;  // r^T S^-1 r of the applied (QR-compressed) sonar updates, summed
+  long rows = 0;          // and their rows: chi2_sum / rows is 1 for a consistent noise model
 };
 
 inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
@@ -64,7 +66,8 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
       if (k > 0 && k % 40 == 0) {
         SonarScan sn = simulate_scan(sc, tr.T_WI(t) * sim_T_ISo(), &rng, 0.01);
         sn.t_ns = t_ns;
-        upd.process(f, sn);
+        const filter::UpdateResult u = upd.process(f, sn);
+        if (u.applied) sum.chi2_sum += u.chi2, sum.rows += u.rows;
         f.propagate_to(t_ns);
         const auto& st = f.state();
         Eigen::Matrix<double, 6, 1> e;

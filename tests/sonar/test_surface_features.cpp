@@ -1,6 +1,8 @@
 // Preprocessing and voxel surface features (paper III-C.1) against analytic planes and cylinders.
 #include <catch2/catch.hpp>
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -118,6 +120,44 @@ TEST_CASE("surface features on a cylinder match the analytic surface", "[sonar][
     if (dist > tol_dist || ang > tol_angle) ++bad;
   }
   CHECK(bad == 0);
+}
+
+TEST_CASE("surface curvature on a cylinder and a plane", "[sonar][features]") {
+  std::mt19937 rng(4);
+  SurfaceFeatureParams prm;
+  prm.voxel_m = 0.2;
+  prm.max_curvature_per_m = 5.0;
+  // Cylinder of radius 2 m seen from outside: it bends away from the sonar across the axis
+  // (curvature -1/R), not along it (0).
+  Scene cyl;
+  const double R = 2.0;
+  cyl.cylinders.push_back({Eigen::Vector2d(7.0, 0.0), R});
+  const auto fc = extract_surface_features(simulate_scan(cyl, Pose(), &rng, 0.01).points_So_m, prm);
+  REQUIRE(fc.size() > 50);
+  std::vector<double> k_across, k_along;
+  for (const SurfaceFeature& f : fc) {
+    if (f.curvature_So.isZero()) continue;
+    CHECK((f.curvature_So * f.n_So).norm() < 1e-9);
+    const Eigen::SelfAdjointEigenSolver<Mat3> es(f.curvature_So);
+    k_across.push_back(es.eigenvalues()(0));
+    k_along.push_back(es.eigenvalues()(2));
+  }
+  // The quadric explains the sagitta (2.3 cm over the 0.6 m neighbourhood, 1 cm noise) almost
+  // everywhere; the median curvatures within 25 % of 1/R and 0.1 /m of 0.
+  REQUIRE(k_across.size() > 0.8 * fc.size());
+  std::nth_element(k_across.begin(), k_across.begin() + k_across.size() / 2, k_across.end());
+  std::nth_element(k_along.begin(), k_along.begin() + k_along.size() / 2, k_along.end());
+  CHECK(k_across[k_across.size() / 2] == Approx(-1.0 / R).epsilon(0.25));
+  CHECK(std::abs(k_along[k_along.size() / 2]) < 0.1);
+
+  // A plane: the noise explains the scatter, no curvature is kept.
+  Scene pl;
+  pl.planes.push_back({Vec3(-1.0, 0.3, 0.4).normalized(), -5.0});
+  const auto fp = extract_surface_features(simulate_scan(pl, Pose(), &rng, 0.01).points_So_m, prm);
+  REQUIRE(fp.size() > 50);
+  int curved = 0;
+  for (const SurfaceFeature& f : fp) curved += !f.curvature_So.isZero();
+  CHECK(curved < 0.05 * fp.size());
 }
 
 TEST_CASE("scattered noise gives no features", "[sonar][features]") {

@@ -1,7 +1,9 @@
 // nees_sonar: Monte-Carlo NEES of the SIO filter (IMU + sonar updater) on the simulated tank.
-// Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m]. Prints the average NEES
+// Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m] [max_correspondences]
+// [max_curvature_per_m]. Prints the average NEES
 // of the 6-dof IMU pose (theta_W, p) and of its orientation and position parts over runs and scan
 // times, the 95% band of a run-mean and the share of scans inside it.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 
@@ -17,9 +19,12 @@ int main(int argc, char** argv) {
   SonarUpdaterParams up;
   up.point_to_plane = argc > 3 && std::atoi(argv[3]) != 0;
   if (argc > 4) up.min_sigma_m = std::atof(argv[4]);
+  if (argc > 5) up.max_correspondences = std::atoi(argv[5]);
+  if (argc > 6) up.features.max_curvature_per_m = std::atof(argv[6]);
   const testing::SioNees n = testing::sio_nees(runs, T, up);
-  std::printf("SIO %s (min_sigma %.3f m): %d runs x %.0f s, %zu scans\n", up.point_to_plane ? "point-to-plane" : "point-to-point",
-              up.min_sigma_m, runs, T, n.pose.size());
+  std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m): %d runs x %.0f s, %zu scans\n",
+              up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_m, up.max_correspondences,
+              up.features.max_curvature_per_m, runs, T, n.pose.size());
   // Two-sided 95% band of a run-mean of a chi-square NEES with `dof` degrees of freedom.
   auto report = [runs](const char* what, const std::vector<double>& v, int dof) {
     const double lo = filter::chi2_quantile(0.025, dof * runs) / runs, hi = filter::chi2_quantile(0.975, dof * runs) / runs;
@@ -30,9 +35,19 @@ int main(int argc, char** argv) {
       inside += x >= lo && x <= hi;
     }
     avg /= v.size();
+    std::printf("  %-11s curve, 2 s bins:", what);
+    for (std::size_t b = 0; b < v.size(); b += 10) {
+      double m = 0;
+      std::size_t c = 0;
+      for (std::size_t j = b; j < std::min(v.size(), b + 10); ++j) m += v[j], ++c;
+      std::printf(" %.2f", m / c);
+    }
+    std::printf("\n");
     std::printf("  %-11s average NEES %.2f (%d dof), 95%% band %.2f-%.2f, %.1f %% of scans inside\n", what, avg, dof, lo, hi,
                 100.0 * inside / v.size());
   };
+  std::printf("  sonar updates: chi-square per compressed row %.3f (1 for a consistent noise model)\n",
+              n.rows > 0 ? n.chi2_sum / n.rows : 0.0);
   report("pose", n.pose, 6);
   report("orientation", n.rot, 3);
   report("position", n.pos, 3);

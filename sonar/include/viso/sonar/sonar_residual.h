@@ -31,7 +31,7 @@ struct PointResidual {
 };
 
 struct PlaneResidual {
-  double e = 0.0;  // n_W^T E [m]
+  double e = 0.0;  // n_W^T E + E^T M_W E / 2 [m] (M_W: keyframe feature's curvature)
   Mat16 d_e_d_Tk = Mat16::Zero();
   Mat16 d_e_d_Ti = Mat16::Zero();
   Mat16 d_e_d_TISo = Mat16::Zero();

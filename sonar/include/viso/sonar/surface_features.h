@@ -4,6 +4,9 @@
 // neighbourhood holds more than a threshold of points. The feature is the mean of the voxel's
 // points, its descriptor the PCA normal of the neighbourhood (eigenvector of the smallest
 // eigenvalue), with the planarity (l2 - l3) / l1 (l1 >= l2 >= l3 the eigenvalues).
+// Beyond the paper: a quadric height field fitted to the neighbourhood over the PCA tangent plane
+// gives the surface's curvature, so that a point-to-plane residual can follow a curved surface
+// instead of its tangent plane (see point_to_plane_residual).
 #include <Eigen/Core>
 #include <vector>
 
@@ -19,6 +22,14 @@ struct SurfaceFeatureParams {
   // Sonar point noise, for the feature covariance (sonar_noise_covariance).
   double range_sigma_m = 0.02;
   double bearing_sigma_rad = 0.004;
+  // Largest curvature kept [1/m] (a surface radius of 1 / max_curvature or more); fits beyond it
+  // (edges, corners) are clamped. 0 (default): no curvature, the paper's tangent-plane model.
+  double max_curvature_per_m = 0.0;
+  // The curvature is kept only where the quadric fits significantly better than the PCA plane:
+  // F = ((rss_plane - rss_quadric) / 3) / (rss_quadric / (n - 6)) above this (F(3, n) is below
+  // 3.8 with 99 % probability on a plane with independent noise; the default asks for more,
+  // as the sonar's errors are not independent).
+  double curvature_min_f = 10.0;
 
   template <class V>
   void visit(V& v) {
@@ -28,6 +39,8 @@ struct SurfaceFeatureParams {
     v("min_planarity", min_planarity, "minimum planarity (l2 - l3) / l1 of the neighbourhood");
     v("range_sigma_m", range_sigma_m, "sonar range noise, 1 sigma [m]");
     v("bearing_sigma_rad", bearing_sigma_rad, "sonar bearing noise, 1 sigma [rad]");
+    v("max_curvature_per_m", max_curvature_per_m, "largest surface curvature kept [1/m] (0: tangent planes only)");
+    v("curvature_min_f", curvature_min_f, "F statistic of the quadric against the plane needed to keep the curvature");
   }
 };
 
@@ -35,6 +48,10 @@ struct SurfaceFeature {
   Eigen::Vector3d p_So = Eigen::Vector3d::Zero();  // mean of the voxel's points, sonar frame [m]
   Eigen::Vector3d n_So = Eigen::Vector3d::UnitX();  // unit PCA normal, oriented towards the sonar
   double planarity = 0.0;                           // (l2 - l3) / l1 of the neighbourhood
+  // Second fundamental form in the sonar frame [1/m]: near p_So the surface is the set of
+  // p_So + t + (t^T curvature_So t / 2) n_So for tangent offsets t (curvature_So n_So = 0).
+  // Negative along a direction where the surface bends away from the sonar (a convex object).
+  Eigen::Matrix3d curvature_So = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d cov_So = Eigen::Matrix3d::Zero();  // covariance of p_So [m^2] (noise + spread)
   int num_voxel_points = 0;
   int num_neighborhood_points = 0;
