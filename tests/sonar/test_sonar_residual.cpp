@@ -86,26 +86,6 @@ TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[so
   CHECK((c.d_e_d_TISo - Ce).norm() < 1e-6);
 }
 
-TEST_CASE("curved point-to-plane residual vanishes on the keyframe's quadric", "[sonar][residual]") {
-  // A point on the surface p + t + (t^T M t / 2) n, seen from another pose, has no residual,
-  // while the tangent-plane residual is minus the sagitta t^T M t / 2 (E = q_k - q_i).
-  const Pose T_WIk(so3_exp(Vec3(0.0, 0.1, 0.2)), Vec3(0.0, 0.0, 0.0));
-  const Pose T_WIi(so3_exp(Vec3(0.05, 0.1, 0.3)), Vec3(0.4, -0.1, 0.05));
-  const Pose T_ISo(so3_exp(Vec3(0.0, 0.3, 0.0)), Vec3(0.3, 0.0, 0.1));
-  SurfaceFeature fk, fi;
-  fk.p_So = Vec3(5.0, -1.0, 0.7);
-  fk.n_So = Vec3(-1.0, 0.1, 0.2).normalized();
-  const Vec3 t1 = fk.n_So.unitOrthogonal(), t2 = fk.n_So.cross(t1);
-  fk.curvature_So = -2.0 * t1 * t1.transpose();  // a cylinder of radius 0.5 m, axis along t2
-  const Vec3 t = 0.15 * t1 - 0.1 * t2;
-  const double sag = 0.5 * t.dot(fk.curvature_So * t);
-  const Vec3 p_W = T_WIk * (T_ISo * (fk.p_So + t + sag * fk.n_So));
-  fi.p_So = (T_WIi * T_ISo).inverse() * p_W;
-  CHECK(std::abs(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e) < 1e-12);
-  fk.curvature_So.setZero();
-  CHECK(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e == Approx(-sag));
-}
-
 TEST_CASE("sonar residual vanishes for the same world point", "[sonar][residual]") {
   const Pose T_WIk(so3_exp(Vec3(0.0, 0.1, 0.2)), Vec3(0.0, 0.0, 0.0));
   const Pose T_WIi(so3_exp(Vec3(0.05, 0.1, 0.3)), Vec3(0.4, -0.1, 0.05));
@@ -116,4 +96,17 @@ TEST_CASE("sonar residual vanishes for the same world point", "[sonar][residual]
   fi.p_So = (T_WIi * T_ISo).inverse() * p_W;
   CHECK(point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi).E.norm() < 1e-12);
   CHECK(std::abs(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e) < 1e-12);
+
+  // On a curved keyframe surface: a point on p + t + (t^T M t / 2) n, seen from the other pose,
+  // has no curved residual, while the tangent-plane residual is minus the sagitta t^T M t / 2
+  // (E = q_k - q_i).
+  fk.n_So = Vec3(-1.0, 0.1, 0.2).normalized();
+  const Vec3 t1 = fk.n_So.unitOrthogonal(), t2 = fk.n_So.cross(t1);
+  fk.curvature_So = -2.0 * t1 * t1.transpose();  // a cylinder of radius 0.5 m, axis along t2
+  const Vec3 t = 0.15 * t1 - 0.1 * t2;
+  const double sag = 0.5 * t.dot(fk.curvature_So * t);
+  fi.p_So = (T_WIi * T_ISo).inverse() * (T_WIk * (T_ISo * (fk.p_So + t + sag * fk.n_So)));
+  CHECK(std::abs(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e) < 1e-12);
+  fk.curvature_So.setZero();
+  CHECK(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e == Approx(-sag));
 }
