@@ -200,8 +200,8 @@ calib:  # sonar-camera calibration (paper III-B)
     max_points_per_frame: 4000  # sonar points kept per frame
     min_information: 5  # smallest accepted Hessian eigenvalue
     point_to_plane: true  # project residuals on the sonar surface normal
-    normal_neighbours: 10  # points in the local normal fit
-    max_plane_thickness: 0.2  # reject normals of thick neighbourhoods
+    normal_neighbours: 50  # points in the local normal fit
+    max_normal_sigma_deg: 3  # reject normals with a larger standard error [deg]
   session:  # staging and hand-over to the filter
     coarse_solve_every: 4  # motions between coarse attempts
     refined_frame_interval_s: 0.4  # min time between kept scans [s]

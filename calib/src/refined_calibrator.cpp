@@ -70,6 +70,7 @@ struct RefinedCalibrator::Frame {
   void compute_normals(const RefineParams& p) {
     const size_t k = static_cast<size_t>(std::max(3, p.normal_neighbours));
     normals_So.assign(points_So.size(), Vec3::Zero());
+    const double max_tilt = std::tan(p.max_normal_sigma_deg * M_PI / 180.0);
     std::vector<unsigned int> idx(k);
     std::vector<double> d2(k);
     for (size_t i = 0; i < points_So.size(); ++i) {
@@ -85,7 +86,8 @@ struct RefinedCalibrator::Frame {
       }
       Eigen::SelfAdjointEigenSolver<Mat3> es(C);
       const Vec3 ev = es.eigenvalues();  // ascending
-      if (ev(1) <= 0.0 || std::sqrt(std::max(0.0, ev(0)) / ev(1)) > p.max_plane_thickness) continue;
+      // Standard error of the normal's tilt towards the fit's middle axis, sqrt(l0 / (n l1)).
+      if (ev(1) <= 0.0 || std::sqrt(std::max(0.0, ev(0)) / (ev(1) * static_cast<double>(n))) > max_tilt) continue;
       normals_So[i] = es.eigenvectors().col(0);
     }
   }
@@ -176,11 +178,12 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
     double sum_wr2 = 0.0, cost = 0.0;
     int rows = 0;
   };
-  auto normal_equations = [&](const Pose& X, std::vector<Vec6>* per_landmark) {
+  auto normal_equations = [&](const Pose& X, std::vector<Vec6>* per_landmark, std::vector<Vec6>* per_frame) {
     Normal ne;
     std::vector<Pose> T_WSo(frames_.size());
     for (size_t f = 0; f < frames_.size(); ++f) T_WSo[f] = frames_[f]->T_WC * X;
     if (per_landmark) per_landmark->assign(landmarks_.size(), Vec6::Zero());
+    if (per_frame) per_frame->assign(frames_.size(), Vec6::Zero());
     Eigen::Matrix<double, 3, 6> J3;
     for (const auto& c : corr) {
       const Frame& fr = *frames_[c.frame];
@@ -210,6 +213,7 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
       }
       ne.g += Jtr;
       if (per_landmark) (*per_landmark)[c.landmark] += Jtr;
+      if (per_frame) (*per_frame)[c.frame] += Jtr;
     }
     return ne;
   };
@@ -225,7 +229,7 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
   associate(X, radius);
   if (static_cast<int>(corr.size()) < params_.min_correspondences) return too_few(radius);
   {
-    const Normal n0 = normal_equations(X, nullptr);
+    const Normal n0 = normal_equations(X, nullptr, nullptr);
     res.rmse_start_m = std::sqrt(n0.sum_wr2 / std::max(1, n0.rows));
   }
   Normal ne;
@@ -240,14 +244,14 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
       ++res.passes;
       if (static_cast<int>(corr.size()) < params_.min_correspondences) return too_few(radius);
       double step = 0.0;
-      ne = normal_equations(X, nullptr);
+      ne = normal_equations(X, nullptr, nullptr);
       for (int it = 0; it < params_.gauss_newton_steps; ++it) {
         Mat6 Hd = ne.H;
         Hd.diagonal() += 1e-9 * (1.0 + ne.H.diagonal().maxCoeff()) * Vec6::Ones();
         const Vec6 delta = -Hd.ldlt().solve(ne.g);
         if (!delta.allFinite()) break;
         const Pose Xn = retract_right(X, delta);
-        const Normal nn = normal_equations(Xn, nullptr);
+        const Normal nn = normal_equations(Xn, nullptr, nullptr);
         if (nn.cost > ne.cost) break;  // no improvement on these pairs: re-associate
         X = Xn, ne = nn;
         step = std::max(step, delta.norm());
@@ -263,8 +267,8 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
     }
   }
 
-  std::vector<Vec6> g_landmark;
-  ne = normal_equations(X, &g_landmark);
+  std::vector<Vec6> g_landmark, g_frame;
+  ne = normal_equations(X, &g_landmark, &g_frame);
   res.correspondences = static_cast<int>(corr.size());
   res.rmse_final_m = std::sqrt(ne.sum_wr2 / std::max(1, ne.rows));
   Eigen::SelfAdjointEigenSolver<Mat6> es(ne.H);
@@ -276,18 +280,21 @@ RefineResult RefinedCalibrator::solve(const Pose& T_CSo_start) const {
     res.T_CSo = T_CSo_start;
     return res;
   }
-  // Covariance: the larger of the Gauss-Newton one (H^-1 times the residual variance) and the
-  // cluster-robust sandwich H^-1 (sum_l g_l g_l^T) H^-1 over landmarks, which accounts for one
-  // landmark's error entering every frame that sees it.
+  // Covariance: the largest of the Gauss-Newton one (H^-1 times the residual variance) and two
+  // cluster-robust sandwiches H^-1 (sum_c g_c g_c^T) H^-1: over landmarks (one landmark's error
+  // enters every frame that sees it) and over frames (a frame's camera pose error and its
+  // scan's footprint pattern enter every pair of that frame).
   const Mat6 Hinv = ne.H.inverse();
   const double dof = std::max(1.0, ne.rows - 6.0);
-  const Mat6 cov_gn = Hinv * (ne.sum_wr2 / dof);
-  Mat6 meat = Mat6::Zero();
-  int clusters = 0;
-  for (const Vec6& gl : g_landmark)
-    if (!gl.isZero()) meat += gl * gl.transpose(), ++clusters;
-  const Mat6 cov_sandwich = Hinv * meat * Hinv * (clusters / std::max(1.0, clusters - 6.0));
-  res.covariance = cov_sandwich.trace() > cov_gn.trace() ? cov_sandwich : cov_gn;
+  res.covariance = Hinv * (ne.sum_wr2 / dof);
+  for (const std::vector<Vec6>* groups : {&g_landmark, &g_frame}) {
+    Mat6 meat = Mat6::Zero();
+    int clusters = 0;
+    for (const Vec6& g : *groups)
+      if (!g.isZero()) meat += g * g.transpose(), ++clusters;
+    const Mat6 cov = Hinv * meat * Hinv * (clusters / std::max(1.0, clusters - 6.0));
+    if (cov.trace() > res.covariance.trace()) res.covariance = cov;
+  }
   res.T_CSo = X;
   res.ok = res.covariance.allFinite();
   if (!res.ok) res.reason = "degenerate: covariance not finite";

@@ -80,19 +80,28 @@ inline Pose look_at(const Vec3& eye, const Vec3& target) {
   return Pose(R, eye);
 }
 
-// Sonar returns (sonar frame) by ray casting a width x height beam grid over the FOV.
+// Sonar returns (sonar frame) by ray casting a width x height beam grid over the FOV. With
+// beam_spread_rad > 0 each echo comes from a direction drawn around the beam axis with that
+// sigma (the beam footprint) and is reported on the axis at that echo's range, as the
+// simulator's and a real sonar's returns are: at grazing incidence the range then scatters by
+// r tan(incidence) sigma, skewed towards long ranges.
 inline std::vector<Eigen::Vector3f> sonar_scan(const TankScene& s, const Pose& T_WSo, int width,
                                                int height, double range_sigma_m, std::mt19937& rng,
                                                double fov_h_deg = 90.0, double fov_v_deg = 40.0,
-                                               double range_max_m = 12.0) {
-  std::normal_distribution<double> n(0.0, range_sigma_m);
+                                               double range_max_m = 12.0, double beam_spread_rad = 0.0) {
+  std::normal_distribution<double> n(0.0, range_sigma_m), spread(0.0, beam_spread_rad);
   std::vector<Eigen::Vector3f> out;
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const double az = ((u + 0.5) / width - 0.5) * fov_h_deg * M_PI / 180.0;
       const double el = ((v + 0.5) / height - 0.5) * fov_v_deg * M_PI / 180.0;
       const Vec3 d_So(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-      const double t = s.cast(T_WSo.p, T_WSo.R * d_So);
+      Vec3 echo_So = d_So;
+      if (beam_spread_rad > 0.0) {
+        const Vec3 e1 = d_So.cross(Vec3::UnitZ()).normalized(), e2 = d_So.cross(e1);
+        echo_So = (d_So + spread(rng) * e1 + spread(rng) * e2).normalized();
+      }
+      const double t = s.cast(T_WSo.p, T_WSo.R * echo_So);
       if (t < 0.3 || t > range_max_m) continue;
       out.push_back(((t + n(rng)) * d_So).cast<float>());
     }

@@ -30,12 +30,14 @@ struct Scene {
 };
 
 Scene make_scene(const test::TankScene& tank, int frames, double landmark_sigma_m,
-                 double range_sigma_m, unsigned seed, const RefineParams& p = {}) {
+                 double range_sigma_m, unsigned seed, const RefineParams& p = {},
+                 double beam_spread_rad = 0.0) {
   std::mt19937 rng(seed);
   Scene s{RefinedCalibrator(p), camera_poses(frames)};
   const Pose X = test::true_T_CSo();
   for (const Pose& T_WC : s.T_WC) {
-    s.cal.add_frame(T_WC, test::sonar_scan(tank, T_WC * X, 128, 32, range_sigma_m, rng));
+    s.cal.add_frame(T_WC, test::sonar_scan(tank, T_WC * X, 128, 32, range_sigma_m, rng, 90.0, 40.0, 12.0,
+                                           beam_spread_rad));
     s.cal.add_landmarks(test::camera_landmarks(tank, T_WC, 150, 460.0, 752, 480, 8.0,
                                                landmark_sigma_m, rng));
   }
@@ -86,6 +88,24 @@ TEST_CASE("refined stage reduces the error of a perturbed start", "[calib][refin
     INFO("NEES " << nees);
     CHECK(nees < 2.0 * 22.5);
   }
+}
+
+TEST_CASE("refined stage stays accurate under the beam footprint's along-beam scatter",
+          "[calib][refined]") {
+  // Echo directions with a 0.8 deg sigma inside each beam (the simulator's tank_normal sonar):
+  // at 45-80 deg incidence the returns scatter by 5-20 cm along the beam. The default wide
+  // normal fit (50 returns, normal standard error <= 3 deg) keeps the point-to-plane residual
+  // meaningful there; the former 10-return fit gave 0.35 deg / 1.1 cm on this scene.
+  const Pose X = test::true_T_CSo();
+  Scene s = make_scene(test::tank_corner(), 20, 0.01, 0.015, 11, {}, 0.8 * kDeg);
+  const RefineResult r = s.cal.solve(perturb(X, 1.0, 0.03));
+  INFO(r.reason << " corr " << r.correspondences << " rmse " << r.rmse_start_m << " -> " << r.rmse_final_m);
+  REQUIRE(r.ok);
+  const double err_r = rotation_angle_between(r.T_CSo.R, X.R) / kDeg;
+  const Vec3 err_p = r.T_CSo.p - X.p;
+  INFO("error " << err_r << " deg, " << err_p.transpose() << " m");
+  CHECK(err_r < 0.3);
+  CHECK(err_p.norm() < 0.01);
 }
 
 TEST_CASE("refined stage refuses a single plane and too few pairs", "[calib][refined]") {

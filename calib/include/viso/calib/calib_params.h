@@ -66,8 +66,12 @@ struct RefineParams {
   // Residual: the landmark-to-sonar-point difference projected on the local sonar surface normal
   // (removes the bias of the sonar's beam spacing); false = full 3D point-to-point.
   bool point_to_plane = true;
-  int normal_neighbours = 10;       // sonar points in the local plane fit
-  double max_plane_thickness = 0.2; // sqrt(smallest / middle eigenvalue) of the fit; above: no normal
+  // The raw returns scatter along their beams (range noise, and the beam footprint: several cm
+  // at grazing incidence on a floor), so a normal needs a wide fit to be defined at all; the
+  // test is on the normal's standard error, sqrt(l0 / (N l1)) for the fit's covariance
+  // eigenvalues l0 <= l1 <= l2 over N points (the slope error of a plane fit).
+  int normal_neighbours = 50;          // sonar points in the local plane fit
+  double max_normal_sigma_deg = 3.0;   // normals less certain than this are not used
 
   template <class V>
   void visit(V& v) {
@@ -84,7 +88,7 @@ struct RefineParams {
     v("min_information", min_information, "smallest accepted Hessian eigenvalue");
     v("point_to_plane", point_to_plane, "project residuals on the sonar surface normal");
     v("normal_neighbours", normal_neighbours, "points in the local normal fit");
-    v("max_plane_thickness", max_plane_thickness, "reject normals of thick neighbourhoods");
+    v("max_normal_sigma_deg", max_normal_sigma_deg, "reject normals with a larger standard error [deg]");
   }
 };
 
