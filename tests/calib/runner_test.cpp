@@ -59,15 +59,14 @@ TEST_CASE("calibration runner: refined stage from a perturbed start, against tru
   const ExtrinsicError e = extrinsic_error(r.file.refined->T_C0So, *truth);
   INFO("refined error " << e.rotation_deg << " deg, " << 100 * e.translation_m << " cm (start " << e0.rotation_deg
                         << " deg, " << 100 * e0.translation_m << " cm)");
-  // The rotation must come much closer to the truth.
+  // Rotation and translation must come much closer to the truth, within the issue's refined
+  // bounds (1 deg / 3 cm): on this short half-resolution sequence it ends at 0.45 deg / 2.2 cm
+  // from the 4 deg / 6 cm start (with the former 10-return sonar normals the translation barely
+  // moved, ~5.8 cm).
   CHECK(e.rotation_deg < 0.5 * e0.rotation_deg);
-  // The issue's refined bounds (1 deg / 3 cm), shown with -s. On this short half-resolution
-  // sequence the refined stage has only a few scans and ends at ~0.7 deg but ~5.8 cm (the
-  // translation barely moves from the 6 cm start); on a full-resolution 120 s tank sequence from
-  // identity it reaches 0.49 deg / 0.9 cm (closing note of the calibration issue). Kept as
-  // CHECK_NOFAIL: the bound is the issue's, this sequence is too short to meet it.
-  CHECK_NOFAIL(e.rotation_deg < 1.0);
-  CHECK_NOFAIL(e.translation_m < 0.03);
+  CHECK(e.translation_m < 0.5 * e0.translation_m);
+  CHECK(e.rotation_deg < 1.0);
+  CHECK(e.translation_m < 0.03);
   CHECK(r.file.refined->data_s > 0.0);
   // Written outputs, and calibration.yaml reads back with the same refined extrinsic.
   CHECK(fs::exists(out + "/overlay_refined.png"));
