@@ -57,14 +57,18 @@ TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[so
   // Covariance: the features' covariances moved into W (a rotation keeps the trace).
   CHECK(r.cov.trace() == Approx(fk.cov_So.trace() + fi.cov_So.trace()));
 
-  const PlaneResidual q = point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+  // Point-to-plane Jacobians against numerical differentiation, for fk as it is at the call.
   using V1 = Eigen::Matrix<double, 1, 1>;
-  const auto Pk = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T, T_WIi, T_ISo, fk, fi).e); }, T_WIk);
-  const auto Pi = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T, T_ISo, fk, fi).e); }, T_WIi);
-  const auto Pe = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T_WIi, T, fk, fi).e); }, T_ISo);
-  CHECK((q.d_e_d_Tk - Pk).norm() < 1e-6);
-  CHECK((q.d_e_d_Ti - Pi).norm() < 1e-6);
-  CHECK((q.d_e_d_TISo - Pe).norm() < 1e-6);
+  auto check_plane_jacobians = [&](const PlaneResidual& q) {
+    const auto Pk = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T, T_WIi, T_ISo, fk, fi).e); }, T_WIk);
+    const auto Pi = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T, T_ISo, fk, fi).e); }, T_WIi);
+    const auto Pe = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T_WIi, T, fk, fi).e); }, T_ISo);
+    CHECK((q.d_e_d_Tk - Pk).norm() < 1e-6);
+    CHECK((q.d_e_d_Ti - Pi).norm() < 1e-6);
+    CHECK((q.d_e_d_TISo - Pe).norm() < 1e-6);
+  };
+  const PlaneResidual q = point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+  check_plane_jacobians(q);
   const Vec3 n_W = T_WIk.R * T_ISo.R * fk.n_So;
   CHECK(q.e == Approx(n_W.dot(r.E)));
   CHECK(q.var == Approx(n_W.dot(r.cov * n_W)));
@@ -78,12 +82,7 @@ TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[so
   const Mat3 M_W = R_WSo * fk.curvature_So * R_WSo.transpose();
   CHECK(c.e == Approx(n_W.dot(r.E) + 0.5 * r.E.dot(M_W * r.E)));
   CHECK(std::abs(c.e - q.e) > 1e-3);  // the curvature term matters at this offset
-  const auto Ck = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T, T_WIi, T_ISo, fk, fi).e); }, T_WIk);
-  const auto Ci = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T, T_ISo, fk, fi).e); }, T_WIi);
-  const auto Ce = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T_WIi, T, fk, fi).e); }, T_ISo);
-  CHECK((c.d_e_d_Tk - Ck).norm() < 1e-6);
-  CHECK((c.d_e_d_Ti - Ci).norm() < 1e-6);
-  CHECK((c.d_e_d_TISo - Ce).norm() < 1e-6);
+  check_plane_jacobians(c);
 }
 
 TEST_CASE("sonar residual vanishes for the same world point", "[sonar][residual]") {
