@@ -137,6 +137,9 @@ sonar:  # sonar front-end and updater (paper III-C)
   chi2_probability: 0.95  # per-correspondence chi-square gate
   min_sigma_m: 0.01  # floor of the measurement sigma [m]
   max_correspondences: 120  # residuals per keyframe at most
+  pair_sigma_rad: 0  # error shared by a scan pair's rows, rotation, 1 sigma [rad]
+  pair_sigma_m: 0.02  # error shared by a scan pair's rows, translation, 1 sigma [m]
+  pair_sigma_sio_m: 0  # the same in SIO mode (no camera) [m]
   min_inliers: 15  # inliers needed from a keyframe
 map:  # photometric dense map
   colour:  # camera colourisation

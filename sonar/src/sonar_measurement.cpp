@@ -1,6 +1,10 @@
 #include "viso/sonar/sonar_measurement.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <utility>
 
 #include "viso/filter/chi2.h"
 #include "viso/sonar/sonar_residual.h"
@@ -37,10 +41,23 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
   ls.noise_var = 1.0;  // whitened
   int row = 0;
   Eigen::MatrixXd Hc(dim, n_cols);
+  // The error a scan pair's rows share (SonarSystemOptions::pair_sigma_*): a relative-pose error
+  // delta ~ N(0, Sigma) of the current scan, so the pair's noise is R_pair = D + J Sigma J^T with
+  // D = blockdiag(R_j) and J_j = d e_j / d T_WIi. Only Sigma's nonzero axes enter: S_half holds
+  // their standard deviations as columns.
+  std::vector<std::pair<int, double>> shared_axes;
+  for (int a = 0; a < 3; ++a)
+    if (opt.pair_sigma_rad > 0.0) shared_axes.emplace_back(a, opt.pair_sigma_rad);
+  for (int a = 3; a < 6; ++a)
+    if (opt.pair_sigma_m > 0.0) shared_axes.emplace_back(a, opt.pair_sigma_m);
+  const int k_sh = static_cast<int>(shared_axes.size());
+  Eigen::MatrixXd U;  // the pair's whitened shared part, L_j^-1 J_j Sigma^1/2, stacked
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const Pose& T_WIk = pairs[p].clone_k->value;
     const Pose& T_WIk_lin = opt.use_fej ? pairs[p].clone_k->fej : T_WIk;
     const int col_k = 6 * static_cast<int>(p);
+    const int row0 = row;
+    U.setZero(static_cast<Eigen::Index>(pairs[p].corrs.size()) * dim, k_sh);
     for (const Correspondence& c : pairs[p].corrs) {
       ++st.correspondences;
       const SurfaceFeature& fk = (*pairs[p].features_k)[c.key];
@@ -63,8 +80,10 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
         r = opt.use_fej ? Vec3(-point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi).E) : Vec3(-q.E);
         R = q.cov + floor2 * Eigen::Matrix3d::Identity();
       }
-      // Per-correspondence chi-square gate on S = H P H^T + R.
-      const Eigen::MatrixXd S = Hc * P * Hc.transpose() + R;
+      Eigen::MatrixXd Js(dim, k_sh);  // J_j Sigma^1/2
+      for (int a = 0; a < k_sh; ++a) Js.col(a) = Hc.col(col_i + shared_axes[a].first) * shared_axes[a].second;
+      // Per-correspondence chi-square gate on S = H P H^T + R (+ the pair's shared part).
+      const Eigen::MatrixXd S = Hc * P * Hc.transpose() + R + Js * Js.transpose();
       const Eigen::LLT<Eigen::MatrixXd> lltS(S);
       if (lltS.info() != Eigen::Success || (gate > 0 && r.dot(lltS.solve(r)) > gate)) {
         ++st.gated_out;
@@ -78,7 +97,25 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
       }
       ls.H.middleRows(row, dim) = lltR.matrixL().solve(Hc);
       ls.r.segment(row, dim) = lltR.matrixL().solve(r);
+      if (k_sh > 0) U.middleRows(row - row0, dim) = lltR.matrixL().solve(Js);
       row += dim;
+    }
+    const int m = row - row0;
+    if (k_sh == 0 || m == 0) continue;
+    // After the per-row whitening the pair's noise is I + U U^T. With U^T U = V Lambda V^T and
+    // Q = U V Lambda^-1/2 (orthonormal columns), I + U U^T = I + Q Lambda Q^T, and
+    // W = I + Q ((1 + Lambda)^-1/2 - 1) Q^T satisfies W^T W = (I + U U^T)^-1: W whitens the
+    // pair at O(m k) cost per column instead of an m x m Cholesky.
+    const Eigen::MatrixXd Um = U.topRows(m);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Um.transpose() * Um);
+    const double lambda_max = es.eigenvalues().maxCoeff();
+    for (int a = 0; a < k_sh; ++a) {
+      const double lambda = es.eigenvalues()(a);
+      if (!(lambda > 1e-12 * std::max(1.0, lambda_max))) continue;  // no row sees this direction
+      const Eigen::VectorXd q = Um * es.eigenvectors().col(a) / std::sqrt(lambda);
+      const double shrink = 1.0 / std::sqrt(1.0 + lambda) - 1.0;
+      ls.H.middleRows(row0, m) += shrink * q * (q.transpose() * ls.H.middleRows(row0, m));
+      ls.r.segment(row0, m) += shrink * q * q.dot(ls.r.segment(row0, m));
     }
   }
   ls.H.conservativeResize(row, n_cols);

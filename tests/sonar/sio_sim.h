@@ -34,8 +34,7 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
     filter::FilterParams fp;
     fp.zupt.enabled = false;
     filter::Filter f(fp, noise);
-    SonarUpdaterParams up;
-    up = params;
+    SonarUpdaterParams up = params.without_camera();
     up.estimate_extrinsic = false;  // T_ISo known here: the NEES is of the IMU pose alone
     SonarUpdater upd(sim_T_ISo(), up);
     // Initial state drawn from its prior; biases drawn from theirs.

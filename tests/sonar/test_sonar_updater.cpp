@@ -2,6 +2,7 @@
 // filter's own boxplus, and a simulated sonar + IMU run (SIO) against ground truth.
 #include <catch2/catch.hpp>
 
+#include <Eigen/Eigenvalues>
 #include <random>
 
 #include "sonar_sim.h"
@@ -151,7 +152,7 @@ TEST_CASE("SIO: sonar updates bound the IMU drift on a simulated tank run", "[so
   double e_imu, r_imu, e_sio, r_sio, e_pl, r_pl;
   SonarUpdater *u0, *u1, *u2;
   filter::Filter *f0, *f1, *f2;
-  SonarUpdaterParams up;
+  SonarUpdaterParams up = SonarUpdaterParams{}.without_camera();
   run(false, up, &e_imu, &r_imu, &u0, &f0);
   run(true, up, &e_sio, &r_sio, &u1, &f1);
   up.point_to_plane = true;
@@ -194,4 +195,72 @@ TEST_CASE("SIO consistency: Monte-Carlo pose NEES within the chi-square band", "
   INFO("average pose NEES " << avg << ", band " << lo << " - " << hi);
   CHECK(avg > lo);
   CHECK(avg < hi);
+}
+
+TEST_CASE("sonar linear system: a scan pair's shared error bounds what its rows tell", "[sonar][updater]") {
+  // 300 point-to-plane rows of one pair on planes of every orientation. With independent rows
+  // their information on the current clone is I = J^T D^-1 J; a relative-pose error Sigma shared
+  // by all rows makes it J^T (D + J Sigma J^T)^-1 J = I (1 + Sigma I)^-1 (Woodbury), which never
+  // exceeds Sigma^-1 however many rows there are.
+  filter::ImuState x0;
+  filter::State st(x0, Eigen::Matrix<double, 15, 15>::Identity() * 1e-2);
+  const Pose T_WIk(so3_exp(Vec3(0.1, -0.2, 0.7)), Vec3(1.0, -0.5, 0.3));
+  const Pose T_WIi(so3_exp(Vec3(0.12, -0.18, 0.75)), Vec3(1.2, -0.4, 0.32));
+  auto* ck = st.add_block(std::make_unique<filter::CloneBlock>("sonar_1", T_WIk, 1, 1, "sonar"),
+                          Eigen::MatrixXd::Identity(6, 6) * 1e-3);
+  auto* ci = st.add_block(std::make_unique<filter::CloneBlock>("sonar_2", T_WIi, 2, 2, "sonar"),
+                          Eigen::MatrixXd::Identity(6, 6) * 1e-3);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const int n = 300;
+  std::vector<SurfaceFeature> fk(n), fi(n);
+  SonarPairObservation obs;
+  obs.clone_k = ck;
+  obs.features_k = &fk;
+  for (int j = 0; j < n; ++j) {
+    fk[j].p_So = Vec3(3.0 + 2.0 * std::abs(g(rng)), g(rng), 0.5 * g(rng));
+    fk[j].n_So = Vec3(g(rng), g(rng), g(rng)).normalized();
+    fk[j].cov_So = Vec3(1e-5, 1e-5, 1e-5).asDiagonal();
+    fi[j] = fk[j];
+    fi[j].p_So += Vec3(-0.2, 0.01 * g(rng), 0.1);
+    obs.corrs.push_back({j, j, 0});
+  }
+  SonarSystemOptions opt;
+  opt.point_to_plane = true;
+  opt.chi2_probability = 0.0;
+  const Pose no_ext;
+  const filter::LinearSystem ls0 = build_sonar_system(st, *ci, fi, {obs}, nullptr, no_ext, opt, nullptr);
+  REQUIRE(ls0.rows() == n);
+  const Eigen::MatrixXd Hi0 = ls0.H.middleCols(6, 6);
+  const Eigen::MatrixXd I_ind = Hi0.transpose() * Hi0;
+  for (const Eigen::Vector2d& sig : {Eigen::Vector2d(0.0, 0.02), Eigen::Vector2d(0.003, 0.02)}) {
+    opt.pair_sigma_rad = sig(0);
+    opt.pair_sigma_m = sig(1);
+    const filter::LinearSystem ls = build_sonar_system(st, *ci, fi, {obs}, nullptr, no_ext, opt, nullptr);
+    REQUIRE(ls.rows() == n);
+    const Eigen::MatrixXd Hi = ls.H.middleCols(6, 6);
+    const Eigen::MatrixXd I_sh = Hi.transpose() * Hi;
+    Eigen::Matrix<double, 6, 6> Sigma = Eigen::Matrix<double, 6, 6>::Zero();
+    Sigma.diagonal() << Vec3::Constant(sig(0) * sig(0)), Vec3::Constant(sig(1) * sig(1));
+    const Eigen::MatrixXd I_expect = I_ind * (Eigen::MatrixXd::Identity(6, 6) + Sigma * I_ind).inverse();
+    INFO("sigma " << sig.transpose() << "\n" << I_sh << "\nvs\n" << I_expect);
+    CHECK((I_sh - I_expect).norm() < 1e-6 * I_expect.norm());
+    // The translation's information: the independent rows give more than 100x 1/sigma^2, the
+    // shared error caps it at 1/sigma^2.
+    const Eigen::Matrix3d I_t_ind = I_ind.bottomRightCorner<3, 3>(), I_t = I_sh.bottomRightCorner<3, 3>();
+    CHECK(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I_t_ind).eigenvalues().minCoeff() > 100.0 / (sig(1) * sig(1)));
+    CHECK(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I_t).eigenvalues().maxCoeff() <= 1.0 / (sig(1) * sig(1)) * (1 + 1e-9));
+    // The whitened residuals agree with the explicit R_pair (chi-square of the pair).
+    Eigen::MatrixXd J(n, 6), D = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd e(n);
+    for (int j = 0; j < n; ++j) {
+      const PlaneResidual q = point_to_plane_residual(T_WIk, T_WIi, Pose(), fk[j], fi[j]);
+      J.row(j) = q.d_e_d_Ti;
+      D(j, j) = q.var + opt.min_sigma_m * opt.min_sigma_m;
+      e(j) = q.e;
+    }
+    const Eigen::MatrixXd R = D + J * Sigma * J.transpose();
+    const double chi2 = e.dot(R.llt().solve(e));
+    CHECK(ls.r.squaredNorm() == Approx(chi2).epsilon(1e-9));
+  }
 }

@@ -25,7 +25,7 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
       calib_ = std::make_unique<CalibrationRunner>(config_.calib, sonar::SonarOdometryParams{});
     } else {
       const Pose T_ISo = rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
-      sonar_ = std::make_unique<sonar::SonarUpdater>(T_ISo, config_.sonar);
+      sonar_ = std::make_unique<sonar::SonarUpdater>(T_ISo, use_camera ? config_.sonar : config_.sonar.without_camera());
     }
   }
   if (config_.run.build_map && rig_.sonar0)

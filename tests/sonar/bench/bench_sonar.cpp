@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
     filter::FilterParams fp;
     fp.zupt.enabled = false;
     filter::Filter f(fp, ImuNoise{});
-    SonarUpdaterParams up;
+    SonarUpdaterParams up = SonarUpdaterParams{}.without_camera();
     up.point_to_plane = plane;
     SonarUpdater upd(testing::sim_T_ISo(), up);
     filter::ImuState x;

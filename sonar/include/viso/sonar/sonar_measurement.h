@@ -4,7 +4,8 @@
 // residual r = -E of sonar_residual.h (or its point-to-plane row), H over
 // [clone_k..., clone_i, T_ISo], whitened by the measurement covariance (so the noise is unit and
 // the system can be QR-compressed), each correspondence gated by chi-square on its own
-// innovation covariance S = H P H^T + R (P: marginal covariance of the involved blocks).
+// innovation covariance S = H P H^T + R (P: marginal covariance of the involved blocks). The rows
+// of one keyframe pair share an error (pair_sigma_*), so each pair is whitened as a whole.
 #include <vector>
 
 #include "viso/filter/linear_system.h"
@@ -28,6 +29,12 @@ struct SonarSystemOptions {
   bool use_fej = true;
   double chi2_probability = 0.95;  // per-correspondence gate (<= 0: no gate)
   double min_sigma_m = 0.01;       // floor of the per-axis measurement sigma [m]
+  // A scan pair's residuals share an error: the beam footprint and the voxel cut shift a whole
+  // scan's features the same way for a given viewing geometry, so its rows are not independent.
+  // Modelled as a relative-pose error of the current scan (1 sigma, rotation and translation)
+  // common to all rows of the pair; 0 and 0: independent rows.
+  double pair_sigma_rad = 0.0;
+  double pair_sigma_m = 0.0;
 };
 
 struct SonarSystemStats {

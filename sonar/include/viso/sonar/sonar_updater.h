@@ -42,7 +42,28 @@ struct SonarUpdaterParams {
   double chi2_probability = 0.95;   // per-correspondence gate
   double min_sigma_m = 0.01;        // floor of the measurement sigma per axis [m]
   int max_correspondences = 120;    // per keyframe, evenly subsampled inliers (cost bound)
+  // The error a scan pair's rows share (sonar_measurement.h), 1 sigma. The beam footprint
+  // scatters a return 5-20 cm along its beam at 45-80 deg incidence, and every voxel of a scan
+  // cuts that slab the same way for a given viewing geometry: the rows of one pair are not
+  // independent, and hundreds of them must not claim millimetre relative motion. 2 cm is the
+  // low end of the features' measured rms error against the true surface (2.3-5.5 cm); on
+  // tank_normal it halves the sonar extrinsic's vertical drift (1.9 -> 1.0 cm). A shared
+  // rotation is off: it throws away the sonar's attitude information (tank_dark 0.17 -> 0.21 %).
+  // Without a camera (SIO) nothing else measures the motion, the shared error is a slowly
+  // varying bias that a white per-pair term cannot separate from motion, and down-weighting the
+  // sonar only hands the translation to the IMU: SIO is more accurate without it (60 s tank
+  // seeds 1-3 0.24 / 0.24 / 0.78 % against 0.41 / 0.25 / 2.4 % with 2 cm), so SIO uses
+  // pair_sigma_sio_m.
+  double pair_sigma_rad = 0.0;
+  double pair_sigma_m = 0.02;
+  double pair_sigma_sio_m = 0.0;
   int min_inliers = 15;             // fewer: that keyframe gives no residuals
+  // The parameters of an updater that runs without a camera (SIO).
+  SonarUpdaterParams without_camera() const {
+    SonarUpdaterParams p = *this;
+    p.pair_sigma_m = pair_sigma_sio_m;
+    return p;
+  }
   template <class V>
   void visit(V& v) {
     v.section("preprocess", preprocess, "scan preprocessing");
@@ -57,6 +78,9 @@ struct SonarUpdaterParams {
     v("chi2_probability", chi2_probability, "per-correspondence chi-square gate");
     v("min_sigma_m", min_sigma_m, "floor of the measurement sigma [m]");
     v("max_correspondences", max_correspondences, "residuals per keyframe at most");
+    v("pair_sigma_rad", pair_sigma_rad, "error shared by a scan pair's rows, rotation, 1 sigma [rad]");
+    v("pair_sigma_m", pair_sigma_m, "error shared by a scan pair's rows, translation, 1 sigma [m]");
+    v("pair_sigma_sio_m", pair_sigma_sio_m, "the same in SIO mode (no camera) [m]");
     v("min_inliers", min_inliers, "inliers needed from a keyframe");
   }
 };
