@@ -263,4 +263,20 @@ TEST_CASE("sonar linear system: a scan pair's shared error bounds what its rows 
     const double chi2 = e.dot(R.llt().solve(e));
     CHECK(ls.r.squaredNorm() == Approx(chi2).epsilon(1e-9));
   }
+  // The point-to-point rows (3 per correspondence, each block whitened first) follow the same law.
+  opt.point_to_plane = false;
+  opt.pair_sigma_rad = 0.0;
+  opt.pair_sigma_m = 0.0;
+  const filter::LinearSystem lp0 = build_sonar_system(st, *ci, fi, {obs}, nullptr, no_ext, opt, nullptr);
+  opt.pair_sigma_rad = 0.003;
+  opt.pair_sigma_m = 0.02;
+  const filter::LinearSystem lp = build_sonar_system(st, *ci, fi, {obs}, nullptr, no_ext, opt, nullptr);
+  REQUIRE(lp0.rows() == 3 * n);
+  REQUIRE(lp.rows() == 3 * n);
+  const Eigen::MatrixXd Ip_ind = lp0.H.middleCols(6, 6).transpose() * lp0.H.middleCols(6, 6);
+  const Eigen::MatrixXd Ip_sh = lp.H.middleCols(6, 6).transpose() * lp.H.middleCols(6, 6);
+  Eigen::Matrix<double, 6, 6> Sigma_p = Eigen::Matrix<double, 6, 6>::Zero();
+  Sigma_p.diagonal() << Vec3::Constant(0.003 * 0.003), Vec3::Constant(0.02 * 0.02);
+  const Eigen::MatrixXd Ip_expect = Ip_ind * (Eigen::MatrixXd::Identity(6, 6) + Sigma_p * Ip_ind).inverse();
+  CHECK((Ip_sh - Ip_expect).norm() < 1e-6 * Ip_expect.norm());
 }
