@@ -43,8 +43,8 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
   Eigen::MatrixXd Hc(dim, n_cols);
   // The error a scan pair's rows share (SonarSystemOptions::pair_sigma_*): a relative-pose error
   // delta ~ N(0, Sigma) of the current scan, so the pair's noise is R_pair = D + J Sigma J^T with
-  // D = blockdiag(R_j) and J_j = d e_j / d T_WIi. Only Sigma's nonzero axes enter: S_half holds
-  // their standard deviations as columns.
+  // D = blockdiag(R_j) and J_j = d e_j / d T_WIi. Only Sigma's nonzero axes enter: shared_axes
+  // holds each one's index in the clone's error state and its standard deviation.
   std::vector<std::pair<int, double>> shared_axes;
   for (int a = 0; a < 3; ++a)
     if (opt.pair_sigma_rad > 0.0) shared_axes.emplace_back(a, opt.pair_sigma_rad);
