@@ -1,6 +1,6 @@
 // nees_sonar: Monte-Carlo NEES of the SIO filter (IMU + sonar updater) on the simulated tank.
 // Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m] [max_correspondences]
-// [max_curvature_per_m] [pair_sigma_m]. Prints the average NEES
+// [max_curvature_per_m] [pair_sigma_sio_m]. Prints the average NEES
 // of the 6-dof IMU pose (theta_W, p) and of its orientation and position parts over runs and scan
 // times, the 95% band of a run-mean and the share of scans inside it.
 #include <algorithm>
