@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <stdexcept>
+#include <string>
 
 namespace viso::filter {
 
@@ -48,6 +49,44 @@ NormalAccumulator::NormalAccumulator(std::vector<const StateBlock*> blocks, doub
 void NormalAccumulator::add(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& r) {
   A_.selfadjointView<Eigen::Lower>().rankUpdate(H.transpose());
   b_.noalias() += H.transpose() * r;
+  rows_ += static_cast<int>(r.size());
+}
+
+void NormalAccumulator::add(const std::vector<const StateBlock*>& blocks,
+                            const Eigen::Ref<const Eigen::MatrixXd>& H,
+                            const Eigen::Ref<const Eigen::VectorXd>& r) {
+  offset_.clear();
+  int cols = 0;
+  for (const StateBlock* b : blocks) {
+    int o = 0;
+    auto it = blocks_.begin();
+    for (; it != blocks_.end() && *it != b; ++it) o += (*it)->size();
+    if (it == blocks_.end())
+      throw std::runtime_error("NormalAccumulator::add: block '" + b->name() + "' is not accumulated");
+    offset_.push_back(o);
+    cols += b->size();
+  }
+  if (H.cols() != cols || H.rows() != r.size())
+    throw std::runtime_error("NormalAccumulator::add: H does not match the blocks / residual");
+  G_.setZero(cols, cols);
+  G_.selfadjointView<Eigen::Lower>().rankUpdate(H.transpose());
+  const Eigen::VectorXd g = H.transpose() * r;
+  // Scatter G's lower triangle into A's: block (i, j) lands at (offset_i, offset_j); A keeps its
+  // lower triangle, so a pair whose blocks come in the other order in A is added transposed.
+  for (size_t i = 0, ci = 0; i < blocks.size(); ci += blocks[i]->size(), ++i) {
+    const int si = blocks[i]->size();
+    b_.segment(offset_[i], si) += g.segment(ci, si);
+    for (size_t j = 0, cj = 0; j <= i; cj += blocks[j]->size(), ++j) {
+      const int sj = blocks[j]->size();
+      if (i == j) {
+        A_.block(offset_[i], offset_[i], si, si) += G_.block(ci, ci, si, si);  // upper part is 0
+      } else if (offset_[i] > offset_[j]) {
+        A_.block(offset_[i], offset_[j], si, sj) += G_.block(ci, cj, si, sj);
+      } else {
+        A_.block(offset_[j], offset_[i], sj, si) += G_.block(ci, cj, si, sj).transpose();
+      }
+    }
+  }
   rows_ += static_cast<int>(r.size());
 }
 

@@ -165,6 +165,82 @@ TEST_CASE("QR compression and left-nullspace projection preserve the update", "[
   CHECK(r2.norm() < 1e-12);
 }
 
+TEST_CASE("normal equations over each row group's own blocks give the stacked update",
+          "[filter][state]") {
+  // Three blocks (IMU 15, a 3, b 6); row groups cover different subsets in different column
+  // orders, as MSCKF features cover different clones. The sparse accumulation must reproduce
+  // the update of all rows stacked densely over every block (and a misfit must be refused).
+  std::mt19937 rng(11);
+  const Eigen::MatrixXd P0 = random_spd(15, rng), Pa = random_spd(3, rng), Pb = random_spd(6, rng);
+  auto make = [&](State& s) {
+    s.add_block(std::make_unique<VectorBlock>("a", Eigen::VectorXd::Zero(3)), Pa);
+    s.add_block(std::make_unique<VectorBlock>("b", Eigen::VectorXd::Zero(6)), Pb);
+  };
+  State dense(ImuState(), P0);
+  State sparse(ImuState(), P0);
+  make(dense);
+  make(sparse);
+  const StateBlock* ad = dense.find("a");
+  const StateBlock* bd = dense.find("b");
+  const StateBlock* as = sparse.find("a");
+  const StateBlock* bs = sparse.find("b");
+  REQUIRE(ad != nullptr);
+  REQUIRE(bs != nullptr);
+  struct Group {
+    std::vector<int> which;  // 0 imu, 1 a, 2 b, in H's column order
+    Eigen::MatrixXd H;
+    Eigen::VectorXd r;
+  };
+  const int size_of[3] = {15, 3, 6};
+  std::vector<Group> groups = {{{2, 0}, {}, {}}, {{1}, {}, {}}, {{0, 1, 2}, {}, {}}, {{2, 1}, {}, {}}};
+  for (Group& g : groups) {
+    int c = 0;
+    for (int w : g.which) c += size_of[w];
+    g.H = randm(c + 4, c, rng);
+    g.r = randm(c + 4, 1, rng);
+  }
+  const double var = 0.2;
+  // Dense: every group scattered into the full layout [imu a b] and stacked.
+  LinearSystem all;
+  all.blocks = {&dense.imu(), ad, bd};
+  all.noise_var = var;
+  const int offset_of[3] = {0, 15, 18};
+  int rows = 0;
+  for (const Group& g : groups) rows += static_cast<int>(g.r.size());
+  all.H.setZero(rows, 24);
+  all.r.resize(rows);
+  rows = 0;
+  for (const Group& g : groups) {
+    int c = 0;
+    for (int w : g.which) {
+      all.H.block(rows, offset_of[w], g.H.rows(), size_of[w]) = g.H.middleCols(c, size_of[w]);
+      c += size_of[w];
+    }
+    all.r.segment(rows, g.r.size()) = g.r;
+    rows += static_cast<int>(g.r.size());
+  }
+  NormalAccumulator acc({&sparse.imu(), as, bs}, var);
+  const StateBlock* sparse_blocks[3] = {&sparse.imu(), as, bs};
+  for (const Group& g : groups) {
+    std::vector<const StateBlock*> bl;
+    for (int w : g.which) bl.push_back(sparse_blocks[w]);
+    acc.add(bl, g.H, g.r);
+  }
+  CHECK(acc.rows_added() == rows);
+  const LinearSystem c = acc.compressed();
+  CHECK(c.rows() == 24);
+  REQUIRE(dense.update(all).applied);
+  REQUIRE(sparse.update(c).applied);
+  CHECK((dense.covariance() - sparse.covariance()).norm() < 1e-10 * dense.covariance().norm());
+  CHECK((dense.imu().value.p_IinW - sparse.imu().value.p_IinW).norm() < 1e-10);
+  CHECK((static_cast<const VectorBlock*>(ad)->value - static_cast<const VectorBlock*>(as)->value).norm() < 1e-10);
+  CHECK((static_cast<const VectorBlock*>(bd)->value - static_cast<const VectorBlock*>(bs)->value).norm() < 1e-10);
+  // Misfits: a block the accumulator does not hold, and H with the wrong column count.
+  State other(ImuState(), P0);
+  CHECK_THROWS(acc.add({&other.imu()}, groups[0].H.leftCols(15), groups[0].r));
+  CHECK_THROWS(acc.add({as}, groups[0].H, groups[0].r));
+}
+
 TEST_CASE("filter params dump and load through the config visitor", "[filter][config]") {
   const std::string yaml = config::dump_yaml(FilterParams());
   CHECK(yaml.find("use_fej") != std::string::npos);

@@ -115,24 +115,19 @@ bool MsckfUpdater::linearize(const filter::Filter& f, const std::vector<MsckfObs
 void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64_t>& ids,
                                 LinearSystem* stacked) {
   const std::vector<CloneBlock*> clones = f.clones("cam");
-  // Global block list: all camera clones then the extrinsics; column of each block.
+  // Global block list: all camera clones then the extrinsics.
   std::vector<const StateBlock*> blocks(clones.begin(), clones.end());
   if (ext_[0]) blocks.push_back(ext_[0]);
   if (ext_[1]) blocks.push_back(ext_[1]);
-  std::unordered_map<const StateBlock*, int> col;
-  int ncols = 0;
-  for (const StateBlock* b : blocks) {
-    col[b] = ncols;
-    ncols += b->size();
-  }
   const double sigma = params_.sigma_px / rig_.fu0;
-  // Rows of all accepted features, stacked, then compressed by Householder QR (numerically stable;
-  // the normal-equation NormalAccumulator is cheaper but squares the condition number).
-  std::vector<Eigen::MatrixXd> Hs;
-  std::vector<Eigen::VectorXd> rs;
+  // The accepted features' rows are accumulated into the normal equations over their own
+  // blocks (no stacked rows x all-columns matrix, no tall QR; the information H^T H / sigma^2
+  // is all the EKF update uses) and compressed by pivoted LDLT to at most one row per column.
+  // In double precision squaring the condition number is harmless here: the whitened rows'
+  // entries are O(1), so forming A = H^T H costs about 1e-16 * |A| of information.
+  filter::NormalAccumulator acc(blocks, sigma * sigma);
   int total_rows = 0;
   const bool use_fej = f.params().use_fej;
-  Eigen::MatrixXd H;
   for (std::uint64_t id : ids) {
     auto it = tracks_.find(id);
     if (it == tracks_.end()) continue;
@@ -171,28 +166,12 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
       ++stats_.gated_out;
       continue;
     }
-    // Scatter into the global column layout and accumulate the normal equations.
-    H.setZero(one.rows(), ncols);
-    int c = 0;
-    for (const StateBlock* b : one.blocks) {
-      H.middleCols(col.at(b), b->size()) = one.H.middleCols(c, b->size());
-      c += b->size();
-    }
+    acc.add(one.blocks, one.H, one.r);
     total_rows += one.rows();
     last_p_FinW_.push_back(p_FinW);
-    Hs.push_back(H);
-    rs.push_back(std::move(one.r));
   }
-  stacked->blocks = blocks;
-  stacked->noise_var = sigma * sigma;
-  stacked->H.resize(total_rows, ncols);
-  stacked->r.resize(total_rows);
-  for (std::size_t k = 0, row = 0; k < Hs.size(); row += Hs[k].rows(), ++k) {
-    stacked->H.middleRows(row, Hs[k].rows()) = Hs[k];
-    stacked->r.segment(row, rs[k].size()) = rs[k];
-  }
+  *stacked = acc.compressed();
   stats_.rows += total_rows;
-  filter::compress(*stacked);
 }
 
 filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks& frame) {

@@ -40,6 +40,12 @@ class NormalAccumulator {
   NormalAccumulator(std::vector<const StateBlock*> blocks, double noise_var);
   // Adds rows (H over the same blocks, in the same column layout).
   void add(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& r);
+  // Adds rows whose H covers only `blocks` (a subset of the accumulator's, in any order; H's
+  // columns concatenated in that order): only those blocks' entries of A and b change, so a
+  // feature seen by a few clones costs rows * its own columns^2, not rows * all columns^2.
+  // Throws when a block is not one of the accumulator's.
+  void add(const std::vector<const StateBlock*>& blocks, const Eigen::Ref<const Eigen::MatrixXd>& H,
+           const Eigen::Ref<const Eigen::VectorXd>& r);
   int rows_added() const { return rows_; }
   LinearSystem compressed(double rel_tol = 1e-9) const;
 
@@ -49,6 +55,8 @@ class NormalAccumulator {
   Eigen::MatrixXd A_;
   Eigen::VectorXd b_;
   int rows_ = 0;
+  Eigen::MatrixXd G_;  // scratch of add(blocks, ...): H^T H over the given blocks
+  std::vector<int> offset_;  // scratch: the given blocks' offsets in A
 };
 
 // Left-nullspace projection: given [H_x | H_f] r with H_f (rows x k, full column rank), replaces

@@ -3,8 +3,10 @@
 // clones the IMU pose at t_cam + t_d, stores the front-end's observations, and updates with the
 // features whose track ended (lost_ids) or that reach the oldest clone of a full window:
 // stereo-aided multi-view triangulation, Jacobians w.r.t. clones and camera-IMU extrinsics,
-// left-nullspace projection of the feature, per-feature chi-square gate, stacking, QR
-// QR compression (Householder), one EKF update; then the oldest clone is marginalised.
+// left-nullspace projection of the feature, per-feature chi-square gate, accumulation of the
+// accepted rows into the normal equations over each feature's own blocks and compression to at
+// most one row per state column (filter::NormalAccumulator: the stacked-rows Householder QR it
+// replaces cost 40 % of the update), one EKF update; then the oldest clone is marginalised.
 // Online calibration: T_IC0 (PoseBlock "T_IC0") and t_d (VectorBlock "t_d_cam", t_imu = t_cam +
 // t_d) are state blocks when enabled; t_d enters through the clones' cross-covariance
 // (Filter::augment_clone). By default the stereo relative pose T_C0C1 stays at its calibration
