@@ -71,8 +71,7 @@ StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const StereoR
       rig_(rig),
       grid_(params, rig.cam0().width, rig.cam0().height),
       ransac_(params.rng_seed),
-      clahe_(cv::createCLAHE(params.clahe_clip_limit,
-                             cv::Size(params.clahe_tiles_x, params.clahe_tiles_y))),
+      clahe_(params.clahe_clip_limit, params.clahe_tiles_x, params.clahe_tiles_y),
       db_(params.max_track_length > 0 ? static_cast<size_t>(params.max_track_length) : 0),
       win_(params.klt_window_px, params.klt_window_px),
       criteria_(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, params.klt_iterations,
@@ -101,7 +100,7 @@ void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool
     cv::cvtColor(in, grey_tmp_, in.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
     g = &grey_tmp_;
   }
-  if (clahe) clahe_->apply(*g, *grey);
+  if (clahe) clahe_.apply(*g, grey);
   else g->copyTo(*grey);
 }
 

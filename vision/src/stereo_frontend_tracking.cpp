@@ -156,7 +156,7 @@ int StereoFrontend::prune_and_detect() {
   new_pts_.clear();
   const cv::Mat* img = &cur_left_;
   if (p_.use_clahe && !p_.clahe_for_tracking) {  // contrast-normalise for FAST only
-    clahe_->apply(cur_left_, detect_img_);
+    clahe_.apply(cur_left_, &detect_img_);
     img = &detect_img_;
   }
   grid_.detect(*img, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);

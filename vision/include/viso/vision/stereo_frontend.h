@@ -22,6 +22,7 @@
 
 #include "viso/core/calibration.h"
 #include "viso/core/messages.h"
+#include "viso/vision/clahe.h"
 #include "viso/vision/feature_database.h"
 #include "viso/vision/feature_track.h"
 #include "viso/vision/frontend_params.h"
@@ -93,7 +94,7 @@ class StereoFrontend {
   StereoRig rig_;
   GridDetector grid_;
   TwoPointRansac ransac_;
-  cv::Ptr<cv::CLAHE> clahe_;
+  Clahe clahe_;
   FeatureDatabase db_;
   cv::Size win_;
   cv::TermCriteria criteria_;

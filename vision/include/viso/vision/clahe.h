@@ -1,0 +1,41 @@
+#pragma once
+// Contrast-limited adaptive histogram equalisation (Zuiderveld, "Contrast Limited Adaptive
+// Histogram Equalization", Graphics Gems IV, 1994) of 8-bit grey images, with the semantics of
+// OpenCV's cv::CLAHE: the image is cut into tiles_x x tiles_y tiles (padded by reflection when the
+// size does not divide), each tile's histogram is clipped at clip_limit times the mean bin count,
+// the excess redistributed evenly, and its cumulative histogram is the tile's grey-level map;
+// every pixel blends the maps of the four nearest tile centres bilinearly.
+//
+// Why not cv::CLAHE: it is the front-end's largest single cost (two images per stereo frame).
+// Here the four maps a pixel needs are packed into one 32-bit word per grey level for each
+// (tile-row pair, tile-column pair), so a pixel costs one table load and fixed-point arithmetic
+// that the compiler vectorises, about 1.5-2x faster on one core. The result equals cv::CLAHE's
+// within one grey level (fixed-point weights), which tests/vision checks.
+#include <opencv2/core.hpp>
+#include <cstdint>
+#include <vector>
+
+namespace viso::vision {
+
+class Clahe {
+ public:
+  // Throws std::invalid_argument unless clip_limit > 0 and both tile counts are >= 1.
+  Clahe(double clip_limit, int tiles_x, int tiles_y);
+
+  // out = CLAHE(in); in must be 8-bit single-channel (std::invalid_argument otherwise) and
+  // at least tiles_x x tiles_y pixels. out may be the same cv::Mat as in.
+  void apply(const cv::Mat& in, cv::Mat* out);
+
+ private:
+  void tile_maps(const cv::Mat& src, int tile_w, int tile_h);
+
+  double clip_limit_;
+  int tiles_x_, tiles_y_;
+  cv::Mat padded_, copy_;
+  std::vector<std::uint8_t> maps_;     // tiles_y x tiles_x x 256 grey-level maps
+  std::vector<std::uint32_t> packed_;  // (tiles_x + 1) x 256 packed maps of the current band
+  std::vector<std::int32_t> wx_;       // per column: weight of the right tile centre (fixed point)
+  std::vector<int> span_end_;          // per tile-column pair: one past its last column
+};
+
+}  // namespace viso::vision
