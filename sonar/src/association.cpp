@@ -13,11 +13,27 @@ std::vector<Correspondence> associate(const std::vector<SurfaceFeature>& cur, co
   std::vector<double> owner_d(key.size(), std::numeric_limits<double>::infinity());
   std::vector<std::pair<std::uint32_t, double>> hits;
   hits.reserve(32);
+  constexpr std::size_t kFirstCandidates = 8;
+  const double r2 = prm.radius_m * prm.radius_m;
   for (std::size_t i = 0; i < cur.size(); ++i) {
     const Eigen::Vector3d p_K = T_KI * cur[i].p_So;
     const Eigen::Vector3d n_K = T_KI.R * cur[i].n_So;
-    index.radius_search(p_K, prm.radius_m, &hits);
+    // The nearest keyframe feature with a similar normal within the radius. The few nearest
+    // come first (cheap); only when none of them has a similar normal and the farthest of them
+    // is still inside the radius can the answer lie beyond them: then the full radius search.
+    index.nearest(p_K, kFirstCandidates, prm.radius_m, &hits);
+    bool found = false;
+    for (const auto& h : hits) {
+      if (!(h.second < r2)) break;  // radius_search's strict bound
+      if (key[h.first].n_So.dot(n_K) >= prm.min_normal_cos) {
+        found = true;
+        break;
+      }
+    }
+    if (!found && hits.size() == kFirstCandidates)
+      index.radius_search(p_K, prm.radius_m, &hits);
     for (const auto& h : hits) {  // sorted by distance: the first similar normal wins
+      if (!(h.second < r2)) break;
       if (key[h.first].n_So.dot(n_K) < prm.min_normal_cos) continue;
       const double d = std::sqrt(h.second);
       if (d < owner_d[h.first]) {

@@ -1,6 +1,7 @@
 #include "viso/sonar/feature_index.h"
 
 #include <nanoflann.hpp>
+#include <algorithm>
 
 namespace viso::sonar {
 
@@ -36,6 +37,22 @@ void FeatureIndex::radius_search(const Eigen::Vector3d& q, double radius_m,
   out->clear();
   if (impl_->cloud.pts.empty()) return;
   impl_->tree->radiusSearch(q.data(), radius_m * radius_m, *out, nanoflann::SearchParams(32, 0, true));
+}
+
+void FeatureIndex::nearest(const Eigen::Vector3d& q, std::size_t k, double radius_m,
+                           std::vector<std::pair<std::uint32_t, double>>* out) const {
+  out->clear();
+  k = std::min({k, impl_->cloud.pts.size(), kMaxNearest});
+  if (k == 0 || !(radius_m > 0.0)) return;
+  std::uint32_t idx[kMaxNearest];
+  double d2[kMaxNearest];
+  nanoflann::KNNResultSet<double, std::uint32_t> result(k);
+  result.init(idx, d2);
+  // The set's worst distance starts at radius^2 instead of infinity: the tree only visits
+  // points closer than that (strictly, as radiusSearch) until it holds k.
+  d2[k - 1] = radius_m * radius_m;
+  impl_->tree->findNeighbors(result, q.data(), nanoflann::SearchParams());
+  for (std::size_t i = 0; i < result.size(); ++i) out->emplace_back(idx[i], d2[i]);
 }
 
 std::size_t FeatureIndex::size() const { return impl_->cloud.pts.size(); }

@@ -50,24 +50,34 @@ SonarScan preprocess_scan(const SonarScan& scan, const PreprocessParams& prm, Pr
     std::vector<char> keep(pts.size(), 0);
     int nb[27];
     for (const VoxelGrid::Cell& cell : grid.cells()) {
-      int n_nb = 0, total = 0;  // the 27 cells around this one, looked up once per cell
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            const int c = grid.find(cell.key + Eigen::Vector3i(dx, dy, dz));
-            if (c < 0) continue;
-            nb[n_nb++] = c;
-            total += static_cast<int>(grid.cells()[c].end - grid.cells()[c].begin);
-          }
-      if (total - 1 < need) continue;  // every point of the cell is isolated
+      // Each point first counts the others of its own cell (enough for most points of a
+      // surface); the 26 cells around are looked up, once per cell, only when some point needs
+      // them. The counts stop at `need`, so the order they are taken in does not matter.
+      int n_nb = -1, total = 0;
       for (std::uint32_t a = cell.begin; a < cell.end; ++a) {
         const std::uint32_t i = grid.order()[a];
         int n = 0;
-        for (int k = 0; k < n_nb && n < need; ++k) {
-          const VoxelGrid::Cell& o = grid.cells()[nb[k]];
-          for (std::uint32_t j = o.begin; j < o.end; ++j) {
-            const std::uint32_t q = grid.order()[j];
-            if (q != i && (pts[q] - pts[i]).squaredNorm() <= r2 && ++n >= need) break;
+        for (std::uint32_t j = cell.begin; j < cell.end && n < need; ++j) {
+          const std::uint32_t q = grid.order()[j];
+          if (q != i && (pts[q] - pts[i]).squaredNorm() <= r2) ++n;
+        }
+        if (n < need && n_nb < 0) {
+          n_nb = 0;
+          for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dz = -1; dz <= 1; ++dz) {
+                if (dx == 0 && dy == 0 && dz == 0) continue;
+                const int c = grid.find(cell.key + Eigen::Vector3i(dx, dy, dz));
+                if (c < 0) continue;
+                nb[n_nb++] = c;
+                total += static_cast<int>(grid.cells()[c].end - grid.cells()[c].begin);
+              }
+        }
+        if (n < need && static_cast<int>(cell.end - cell.begin) - 1 + total >= need) {
+          for (int k = 0; k < n_nb && n < need; ++k) {
+            const VoxelGrid::Cell& o = grid.cells()[nb[k]];
+            for (std::uint32_t j = o.begin; j < o.end && n < need; ++j)
+              if ((pts[grid.order()[j]] - pts[i]).squaredNorm() <= r2) ++n;
           }
         }
         keep[i] = n >= need;

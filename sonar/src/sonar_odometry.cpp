@@ -22,7 +22,6 @@ Pose SonarOdometry::refine(const std::vector<Eigen::Vector3f>& pts, const SonarK
   // it carries no voxel discretisation of the current scan, whose bias on curved surfaces
   // (the sagitta of a voxel patch) would otherwise accumulate as drift.
   const std::size_t stride = std::max<std::size_t>(1, pts.size() / std::max(1, p_.icp_max_points));
-  const double gate2 = p_.icp_radius_m * p_.icp_radius_m;
   std::vector<std::pair<std::uint32_t, double>> hits;
   *matches = 0;
   for (int it = 0; it < p_.icp_iterations; ++it) {
@@ -34,8 +33,8 @@ Pose SonarOdometry::refine(const std::vector<Eigen::Vector3f>& pts, const SonarK
     for (std::size_t i = 0; i < pts.size(); i += stride) {
       const Vec3 q = T.R * pts[i].cast<double>();
       const Vec3 x = q + T.p;
-      kf.index->radius_search(x, p_.icp_radius_m, &hits);
-      if (hits.empty() || hits.front().second > gate2) continue;
+      kf.index->nearest(x, 1, p_.icp_radius_m, &hits);
+      if (hits.empty()) continue;
       const SurfaceFeature& fk = kf.features[hits.front().first];
       const double e = fk.n_So.dot(x - fk.p_So);
       Eigen::Matrix<double, 1, 6> J;

@@ -4,6 +4,12 @@
 #include <cmath>
 
 namespace viso::sonar {
+namespace {
+
+constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // pack() uses 63 bits: never a key
+std::uint64_t slot_of(std::uint64_t key) { return (key * 0x9E3779B97F4A7C15ull) >> 20; }  // mixed
+
+}  // namespace
 
 std::uint64_t VoxelGrid::pack(const Eigen::Vector3i& k) {
   // 21 bits per axis (+-1e6 voxels) is far beyond a sonar's range at any useful voxel size.
@@ -23,23 +29,36 @@ VoxelGrid::VoxelGrid(const std::vector<Eigen::Vector3f>& points, double voxel_m)
     keyed[i] = {pack(key_of(points[i])), static_cast<std::uint32_t>(i)};
   std::sort(keyed.begin(), keyed.end());
   order_.resize(points.size());
-  index_.reserve(points.size() / 4 + 1);
   for (std::size_t i = 0; i < keyed.size(); ++i) {
     order_[i] = keyed[i].second;
     if (i == 0 || keyed[i].first != keyed[i - 1].first) {
       Cell c;
       c.key = key_of(points[keyed[i].second]);
       c.begin = static_cast<std::uint32_t>(i);
-      index_.emplace(keyed[i].first, static_cast<int>(cells_.size()));
       cells_.push_back(c);
     }
     cells_.back().end = static_cast<std::uint32_t>(i + 1);
   }
+  std::size_t capacity = 16;
+  while (capacity < 2 * cells_.size()) capacity *= 2;
+  mask_ = capacity - 1;
+  slot_key_.assign(capacity, kEmpty);
+  slot_cell_.assign(capacity, -1);
+  for (std::size_t c = 0; c < cells_.size(); ++c) {
+    const std::uint64_t key = pack(cells_[c].key);
+    std::uint64_t s = slot_of(key) & mask_;
+    while (slot_key_[s] != kEmpty) s = (s + 1) & mask_;
+    slot_key_[s] = key;
+    slot_cell_[s] = static_cast<int>(c);
+  }
 }
 
 int VoxelGrid::find(const Eigen::Vector3i& key) const {
-  const auto it = index_.find(pack(key));
-  return it == index_.end() ? -1 : it->second;
+  const std::uint64_t k = pack(key);
+  for (std::uint64_t s = slot_of(k) & mask_;; s = (s + 1) & mask_) {
+    if (slot_key_[s] == k) return slot_cell_[s];
+    if (slot_key_[s] == kEmpty) return -1;
+  }
 }
 
 }  // namespace viso::sonar

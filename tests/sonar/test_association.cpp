@@ -55,6 +55,77 @@ TEST_CASE("feature k-d tree radius search equals brute force", "[sonar][associat
   }
 }
 
+TEST_CASE("feature k-d tree nearest-k and the association equal brute force", "[sonar][association]") {
+  // Dense features with random normals, so that the nearest similar normal is often beyond the
+  // first few candidates (the association's fallback to the full radius search).
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> g(0, 1);
+  auto random_features = [&](int n) {
+    std::vector<SurfaceFeature> f(n);
+    for (auto& x : f) {
+      x.p_So = Vec3(u(rng), u(rng), u(rng));
+      x.n_So = Vec3(g(rng), g(rng), g(rng)).normalized();
+    }
+    return f;
+  };
+  const std::vector<SurfaceFeature> key = random_features(8000), cur = random_features(300);
+  const FeatureIndex idx(key);
+  std::vector<std::pair<std::uint32_t, double>> hits;
+  for (int q = 0; q < 30; ++q) {
+    const Vec3 c(u(rng), u(rng), u(rng));
+    std::vector<std::pair<double, std::uint32_t>> brute;
+    for (std::uint32_t i = 0; i < key.size(); ++i) brute.push_back({(key[i].p_So - c).squaredNorm(), i});
+    std::sort(brute.begin(), brute.end());
+    idx.nearest(c, 7, 10.0, &hits);  // the radius does not bind
+    REQUIRE(hits.size() == 7);
+    for (int k = 0; k < 7; ++k) CHECK(hits[k].first == brute[k].second);
+    // A radius that binds: only those strictly inside, still nearest first.
+    const double r = std::sqrt(brute[3].first) + 1e-9;
+    idx.nearest(c, 7, r, &hits);
+    REQUIRE(hits.size() == 4);
+    for (int k = 0; k < 4; ++k) CHECK(hits[k].first == brute[k].second);
+  }
+  const Pose T_KI(Eigen::AngleAxisd(0.1, Vec3::UnitZ()).toRotationMatrix(), Vec3(0.05, -0.02, 0.01));
+  AssociationParams prm;
+  prm.radius_m = 0.3;
+  prm.min_normal_cos = 0.9;
+  // Brute force: each current feature's nearest keyframe feature with a similar normal inside
+  // the radius; each keyframe feature keeps its closest claimant.
+  std::vector<int> owner(key.size(), -1);
+  std::vector<double> owner_d(key.size(), 1e9);
+  int beyond_first_8 = 0;
+  for (std::size_t i = 0; i < cur.size(); ++i) {
+    const Vec3 p = T_KI * cur[i].p_So, n = T_KI.R * cur[i].n_So;
+    int best = -1, rank = 0, best_rank = -1;
+    double best_d = prm.radius_m;
+    std::vector<std::pair<double, int>> by_d;
+    for (std::size_t k = 0; k < key.size(); ++k) by_d.push_back({(key[k].p_So - p).norm(), static_cast<int>(k)});
+    std::sort(by_d.begin(), by_d.end());
+    for (const auto& [d, k] : by_d) {
+      if (d >= prm.radius_m) break;
+      if (key[k].n_So.dot(n) >= prm.min_normal_cos) {
+        best = k;
+        best_d = d;
+        best_rank = rank;
+        break;
+      }
+      ++rank;
+    }
+    if (best >= 0 && best_d < owner_d[best]) owner[best] = static_cast<int>(i), owner_d[best] = best_d;
+    beyond_first_8 += best_rank >= 8;
+  }
+  const std::vector<Correspondence> got = associate(cur, T_KI, key, idx, prm);
+  std::size_t expected = 0;
+  for (std::size_t k = 0; k < key.size(); ++k) expected += owner[k] >= 0;
+  CHECK(beyond_first_8 > 10);  // the fallback is exercised
+  REQUIRE(got.size() == expected);
+  for (const Correspondence& c : got) {
+    CHECK(owner[c.key] == c.cur);
+    CHECK(c.dist_m == Approx(owner_d[c.key]).epsilon(1e-12));
+  }
+}
+
 TEST_CASE("rigid fit recovers a known transform", "[sonar][ransac]") {
   std::mt19937 rng(6);
   std::uniform_real_distribution<double> u(-2, 2);

@@ -64,6 +64,45 @@ TEST_CASE("preprocess: range gate, intensity threshold, isolated returns", "[son
   CHECK(preprocess_scan(z, p).points_So_m.size() == 415);
 }
 
+TEST_CASE("preprocess: the isolated-return test equals a brute-force neighbour count", "[sonar][preprocess]") {
+  // Clusters of every density (sparse to dense, straddling cell borders) plus scattered returns:
+  // a point is kept iff at least N others lie within the radius, counted over all pairs.
+  std::mt19937 rng(7);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  std::uniform_real_distribution<float> u(-4.0f, 4.0f);
+  SonarScan s;
+  for (int c = 0; c < 40; ++c) {
+    const Eigen::Vector3f centre(5.0f + u(rng) * 0.5f, u(rng), u(rng));
+    const float spread = 0.03f + 0.01f * static_cast<float>(c % 10);
+    for (int k = 0; k < 5 + c * 2; ++k)
+      s.points_So_m.push_back(centre + spread * Eigen::Vector3f(g(rng), g(rng), g(rng)));
+  }
+  for (int k = 0; k < 600; ++k) s.points_So_m.emplace_back(5.0f + u(rng) * 0.5f, u(rng), u(rng));
+  s.intensity.assign(s.points_So_m.size(), 50.0f);
+  for (int need : {1, 2, 5}) {
+    PreprocessParams p;
+    p.range_min_m = 0.1;
+    p.range_max_m = 20.0;
+    p.isolation_radius_m = 0.15;
+    p.isolation_min_neighbors = need;
+    const float r2 = static_cast<float>(p.isolation_radius_m * p.isolation_radius_m);
+    std::vector<Eigen::Vector3f> expected;
+    for (std::size_t i = 0; i < s.points_So_m.size(); ++i) {
+      int n = 0;
+      for (std::size_t j = 0; j < s.points_So_m.size(); ++j)
+        n += j != i && (s.points_So_m[j] - s.points_So_m[i]).squaredNorm() <= r2;
+      if (n >= need) expected.push_back(s.points_So_m[i]);
+    }
+    PreprocessStats st;
+    const SonarScan out = preprocess_scan(s, p, &st);
+    INFO("N = " << need);
+    REQUIRE(out.points_So_m.size() == expected.size());
+    CHECK(st.isolated == s.points_So_m.size() - expected.size());
+    CHECK(st.isolated > 0);
+    CHECK(std::equal(expected.begin(), expected.end(), out.points_So_m.begin()));  // order kept too
+  }
+}
+
 TEST_CASE("surface features on a tilted plane match the analytic plane", "[sonar][features]") {
   std::mt19937 rng(2);
   Scene sc;

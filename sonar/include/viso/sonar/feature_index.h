@@ -22,6 +22,13 @@ class FeatureIndex {
   // pairs of (index, squared distance).
   void radius_search(const Eigen::Vector3d& q, double radius_m,
                      std::vector<std::pair<std::uint32_t, double>>* out) const;
+  static constexpr std::size_t kMaxNearest = 64;  // k is capped at this
+  // The k features nearest to q closer than radius_m (fewer when fewer are), sorted by
+  // distance: the first k of radius_search(q, radius_m). Pairs of (index, squared distance).
+  // The search prunes with the radius from the start and with the k-th distance once it has
+  // k, so it costs less than both a radius search that returns many and a plain k-NN.
+  void nearest(const Eigen::Vector3d& q, std::size_t k, double radius_m,
+               std::vector<std::pair<std::uint32_t, double>>* out) const;
   std::size_t size() const;
 
  private:

@@ -3,7 +3,6 @@
 // range. Used for the isolated-return test and the surface features (26-neighbourhoods).
 #include <Eigen/Core>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 namespace viso::sonar {
@@ -31,7 +30,12 @@ class VoxelGrid {
   double voxel_m_;
   std::vector<Cell> cells_;
   std::vector<std::uint32_t> order_;
-  std::unordered_map<std::uint64_t, int> index_;
+  // Open-addressing hash of the occupied cells (linear probing, at most half full): a
+  // surface-feature pass looks up 27 cells per voxel, and std::unordered_map's node lookups
+  // were the sonar front-end's largest cost after the k-d tree.
+  std::vector<std::uint64_t> slot_key_;  // kEmpty or a packed key
+  std::vector<int> slot_cell_;
+  std::uint64_t mask_ = 0;
 };
 
 }  // namespace viso::sonar
