@@ -74,8 +74,29 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
   const auto& cells = grid.cells();
   const auto& order = grid.order();
   out.reserve(cells.size() / 2);
+  // Per-cell moments about the cell's first point, computed once: a voxel's neighbourhood
+  // moments are then the sum of its 27 cells' moments moved to its own first point,
+  // S1 + n d and S2 + d S1^T + S1 d^T + n d d^T for the shift d, instead of a pass over the
+  // neighbourhood's points (each point would be summed by all 27 voxels around it).
+  struct Moments {
+    Eigen::Vector3d o, s1;
+    Eigen::Matrix3d s2;
+  };
+  std::vector<Moments> mom(cells.size());
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    Moments& m = mom[c];
+    m.o = pts[order[cells[c].begin]].cast<double>();
+    m.s1.setZero();
+    m.s2.setZero();
+    for (std::uint32_t j = cells[c].begin; j < cells[c].end; ++j) {
+      const Eigen::Vector3d d = pts[order[j]].cast<double>() - m.o;
+      m.s1 += d;
+      m.s2.noalias() += d * d.transpose();
+    }
+  }
   int nb[27];
-  for (const VoxelGrid::Cell& cell : cells) {
+  for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+    const VoxelGrid::Cell& cell = cells[ci];
     const int n_voxel = static_cast<int>(cell.end - cell.begin);
     if (n_voxel < prm.min_voxel_points) continue;
     int n_nb = 0, count = 0;
@@ -89,16 +110,17 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
         }
     if (count <= prm.min_neighborhood_points) continue;
 
-    // Neighbourhood mean and scatter, centred on the voxel's first point for precision.
-    const Eigen::Vector3d o = pts[order[cell.begin]].cast<double>();
+    // Neighbourhood mean and scatter, about the voxel's first point for precision.
+    const Eigen::Vector3d o = mom[ci].o;
     Eigen::Vector3d s1 = Eigen::Vector3d::Zero();
     Eigen::Matrix3d s2 = Eigen::Matrix3d::Zero();
-    for (int k = 0; k < n_nb; ++k)
-      for (std::uint32_t j = cells[nb[k]].begin; j < cells[nb[k]].end; ++j) {
-        const Eigen::Vector3d d = pts[order[j]].cast<double>() - o;
-        s1 += d;
-        s2.noalias() += d * d.transpose();
-      }
+    for (int k = 0; k < n_nb; ++k) {
+      const Moments& m = mom[nb[k]];
+      const double n = static_cast<double>(cells[nb[k]].end - cells[nb[k]].begin);
+      const Eigen::Vector3d d = m.o - o;
+      s1 += m.s1 + n * d;
+      s2 += m.s2 + d * m.s1.transpose() + m.s1 * d.transpose() + n * d * d.transpose();
+    }
     const Eigen::Vector3d mean_nb = s1 / count;
     const Eigen::Matrix3d cov_nb = s2 / count - mean_nb * mean_nb.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov_nb);
@@ -108,13 +130,8 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     if (planarity < prm.min_planarity) continue;
 
     // The voxel's own points: the feature position and its spread.
-    Eigen::Vector3d v1 = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d v2 = Eigen::Matrix3d::Zero();
-    for (std::uint32_t j = cell.begin; j < cell.end; ++j) {
-      const Eigen::Vector3d d = pts[order[j]].cast<double>() - o;
-      v1 += d;
-      v2.noalias() += d * d.transpose();
-    }
+    const Eigen::Vector3d& v1 = mom[ci].s1;
+    const Eigen::Matrix3d& v2 = mom[ci].s2;
     const Eigen::Vector3d mean_v = v1 / n_voxel;
     SurfaceFeature f;
     f.p_So = o + mean_v;
