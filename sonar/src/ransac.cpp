@@ -81,13 +81,16 @@ RansacResult ransac_rigid(const std::vector<SurfaceFeature>& cur,
   std::mt19937 rng(prm.seed);
   std::uniform_int_distribution<int> pick(0, n - 1);
 
-  auto count_inliers = [&](const Pose& T, std::vector<char>* mask) {
+  // Inliers of T. With `beat` >= 0 (hypothesis scoring, no mask) the count stops as soon as it
+  // can no longer exceed `beat`, returning at most `beat`: such a hypothesis is discarded anyway.
+  auto count_inliers = [&](const Pose& T, std::vector<char>* mask, int beat = -1) {
     int c = 0;
     for (int i = 0; i < n; ++i) {
       const Vec3 r = T * p_I[i] - p_K[i];
       const bool in = r.dot(info[i] * r) < prm.inlier_chi2;
       if (mask) (*mask)[i] = in;
       c += in;
+      if (beat >= 0 && c + (n - 1 - i) <= beat) return c;
     }
     return c;
   };
@@ -117,7 +120,7 @@ RansacResult ransac_rigid(const std::vector<SurfaceFeature>& cur,
     const double area = (sb[1] - sb[0]).cross(sb[2] - sb[0]).norm();
     if (area < 4.0 * thr2) continue;
     const Pose T = fit_rigid(sa, sb);
-    const int c = count_inliers(T, nullptr);
+    const int c = count_inliers(T, nullptr, best);
     if (c > best) {
       best = c;
       best_T = T;
