@@ -1,5 +1,6 @@
 // Preprocessing and voxel surface features (paper III-C.1) against analytic planes and cylinders.
 #include <catch2/catch.hpp>
+#include <array>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include "sonar_sim.h"
 #include "viso/sonar/preprocess.h"
 #include "viso/sonar/surface_features.h"
+#include "viso/sonar/voxel_grid.h"
 
 using namespace viso;
 using namespace viso::sonar;
@@ -20,6 +22,40 @@ TEST_CASE("simulated sonar pose looks forward and down", "[sonar][sim]") {
   CHECK(fwd.x() > 0.9);
   CHECK(fwd.z() < -0.3);
   CHECK((T.R * Vec3::UnitY()).y() < -0.9);  // right = world -y
+}
+
+TEST_CASE("voxel grid: cells, their order and the lookup equal a sort of all points", "[sonar][voxel]") {
+  std::mt19937 rng(3);
+  std::normal_distribution<float> g(0.0f, 1.5f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 5000; ++i) pts.emplace_back(g(rng), g(rng), 0.2f * g(rng));
+  for (int i = 0; i < 50; ++i) pts.push_back(pts[i * 7]);  // duplicates
+  const double voxel = 0.1;
+  const VoxelGrid grid(pts, voxel);
+  auto key = [&](const Eigen::Vector3f& p) {
+    return std::array<int, 3>{static_cast<int>(std::floor(p.x() / voxel)), static_cast<int>(std::floor(p.y() / voxel)),
+                              static_cast<int>(std::floor(p.z() / voxel))};
+  };
+  // Reference: (key, index) sorted; the grid packs keys so that their order is lexicographic.
+  std::vector<std::pair<std::array<int, 3>, std::uint32_t>> ref;
+  for (std::uint32_t i = 0; i < pts.size(); ++i) ref.push_back({key(pts[i]), i});
+  std::sort(ref.begin(), ref.end());
+  REQUIRE(grid.order().size() == pts.size());
+  for (std::size_t i = 0; i < ref.size(); ++i) REQUIRE(grid.order()[i] == ref[i].second);
+  std::size_t distinct = 1;
+  for (std::size_t i = 1; i < ref.size(); ++i) distinct += ref[i].first != ref[i - 1].first;
+  REQUIRE(grid.cells().size() == distinct);
+  for (std::size_t c = 0; c < grid.cells().size(); ++c) {
+    const VoxelGrid::Cell& cell = grid.cells()[c];
+    REQUIRE(cell.end > cell.begin);
+    for (std::uint32_t j = cell.begin; j < cell.end; ++j) {
+      const auto k = key(pts[grid.order()[j]]);
+      CHECK(Eigen::Vector3i(k[0], k[1], k[2]) == cell.key);
+    }
+    CHECK(grid.find(cell.key) == static_cast<int>(c));
+  }
+  CHECK(grid.find(Eigen::Vector3i(1000, 0, 0)) == -1);
+  CHECK(grid.find(Eigen::Vector3i(0, 0, 40)) == -1);
 }
 
 TEST_CASE("preprocess: range gate, intensity threshold, isolated returns", "[sonar][preprocess]") {
