@@ -1,5 +1,6 @@
 #include "viso/sonar/association.h"
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -14,33 +15,29 @@ std::vector<Correspondence> associate(const std::vector<SurfaceFeature>& cur, co
   std::vector<std::pair<std::uint32_t, double>> hits;
   hits.reserve(32);
   constexpr std::size_t kFirstCandidates = 8;
-  const double r2 = prm.radius_m * prm.radius_m;
   for (std::size_t i = 0; i < cur.size(); ++i) {
     const Eigen::Vector3d p_K = T_KI * cur[i].p_So;
     const Eigen::Vector3d n_K = T_KI.R * cur[i].n_So;
-    // The nearest keyframe feature with a similar normal within the radius. The few nearest
-    // come first (cheap); only when none of them has a similar normal and the farthest of them
-    // is still inside the radius can the answer lie beyond them: then the full radius search.
+    // Hits are inside the radius and sorted by distance: the first similar normal wins.
+    auto first_similar = [&]() -> const std::pair<std::uint32_t, double>* {
+      for (const auto& h : hits)
+        if (key[h.first].n_So.dot(n_K) >= prm.min_normal_cos) return &h;
+      return nullptr;
+    };
+    // The few nearest inside the radius come first (cheap). Only when none of them has a
+    // similar normal and there were as many as asked for can the answer lie beyond them: then
+    // the full radius search.
     index.nearest(p_K, kFirstCandidates, prm.radius_m, &hits);
-    bool found = false;
-    for (const auto& h : hits) {
-      if (!(h.second < r2)) break;  // radius_search's strict bound
-      if (key[h.first].n_So.dot(n_K) >= prm.min_normal_cos) {
-        found = true;
-        break;
-      }
-    }
-    if (!found && hits.size() == kFirstCandidates)
+    const std::pair<std::uint32_t, double>* h = first_similar();
+    if (!h && hits.size() == kFirstCandidates) {
       index.radius_search(p_K, prm.radius_m, &hits);
-    for (const auto& h : hits) {  // sorted by distance: the first similar normal wins
-      if (!(h.second < r2)) break;
-      if (key[h.first].n_So.dot(n_K) < prm.min_normal_cos) continue;
-      const double d = std::sqrt(h.second);
-      if (d < owner_d[h.first]) {
-        owner[h.first] = static_cast<int>(i);
-        owner_d[h.first] = d;
-      }
-      break;
+      h = first_similar();
+    }
+    if (!h) continue;
+    const double d = std::sqrt(h->second);
+    if (d < owner_d[h->first]) {
+      owner[h->first] = static_cast<int>(i);
+      owner_d[h->first] = d;
     }
   }
   // A current feature may have lost its keyframe feature to a closer one: it stays unmatched.

@@ -126,7 +126,6 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
   // In double precision squaring the condition number is harmless here: the whitened rows'
   // entries are O(1), so forming A = H^T H costs about 1e-16 * |A| of information.
   filter::NormalAccumulator acc(blocks, sigma * sigma);
-  int total_rows = 0;
   const bool use_fej = f.params().use_fej;
   for (std::uint64_t id : ids) {
     auto it = tracks_.find(id);
@@ -167,11 +166,10 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
       continue;
     }
     acc.add(one.blocks, one.H, one.r);
-    total_rows += one.rows();
     last_p_FinW_.push_back(p_FinW);
   }
   *stacked = acc.compressed();
-  stats_.rows += total_rows;
+  stats_.rows += acc.rows_added();
 }
 
 filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks& frame) {
