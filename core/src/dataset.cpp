@@ -1,7 +1,11 @@
 #include "viso/core/dataset.h"
 
 #include <algorithm>
+#include <condition_variable>
+#include <deque>
 #include <filesystem>
+#include <mutex>
+#include <thread>
 #include <fstream>
 #include <iomanip>
 #include <opencv2/imgcodecs.hpp>
@@ -231,27 +235,120 @@ DatasetReader::DatasetReader(const std::string& seq_dir, DatasetReaderOptions op
   }
 }
 
+DatasetReader::StereoPaths DatasetReader::stereo_paths(size_t cam0_row) const {
+  const fs::path mav = fs::path(dir_) / "mav0";
+  const FileRow& row = cam0_rows_[cam0_row];
+  StereoPaths p;
+  p.left = (mav / "cam0" / "data" / row.file).string();
+  if (rig_.cam1) {
+    auto it = std::lower_bound(cam1_rows_.begin(), cam1_rows_.end(), row.t_ns,
+                               [](const FileRow& r, TimeNs t) { return r.t_ns < t; });
+    if (it == cam1_rows_.end() || it->t_ns != row.t_ns) p.right_missing = true;
+    else p.right = (mav / "cam1" / "data" / it->file).string();
+  }
+  return p;
+}
+
+namespace {
+
+cv::Mat decode_image(const std::string& path, int flag) {
+  if (path.empty()) return {};
+  try {
+    return cv::imread(path, flag);
+  } catch (const cv::Exception&) {
+    return {};  // reported as unreadable by the caller
+  }
+}
+
+}  // namespace
+
+// Decodes the stereo pairs of cam0 rows first, first + 1, ... on one worker thread, at most
+// `ahead` pairs before the consumer. Rows are consumed in order, so a FIFO pairs them up.
+class DatasetReader::Decoder {
+ public:
+  Decoder(const DatasetReader& reader, size_t first, int ahead, int flag)
+      : reader_(reader), ahead_(static_cast<size_t>(ahead)), flag_(flag),
+        thread_([this, first] { loop(first); }) {}
+  ~Decoder() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    thread_.join();
+  }
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+
+  // The decoded pair of cam0 row i (rows before i that were skipped unread are dropped).
+  void take(size_t i, cv::Mat* left, cv::Mat* right) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      while (!ready_.empty() && ready_.front().row < i) ready_.pop_front();
+      if (!ready_.empty()) break;
+      changed_.notify_all();  // room for the worker, which may wait on a full queue
+      changed_.wait(lock);
+    }
+    *left = std::move(ready_.front().left);
+    *right = std::move(ready_.front().right);
+    ready_.pop_front();
+    lock.unlock();
+    changed_.notify_all();
+  }
+
+ private:
+  struct Pair {
+    size_t row;
+    cv::Mat left, right;
+  };
+  void loop(size_t first) {
+    for (size_t i = first; i < reader_.cam0_rows_.size(); ++i) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [this] { return stop_ || ready_.size() < ahead_; });
+        if (stop_) return;
+      }
+      const StereoPaths p = reader_.stereo_paths(i);
+      Pair pair{i, {}, {}};
+      std::error_code ec;
+      if (!p.right_missing && fs::exists(p.left, ec) && (p.right.empty() || fs::exists(p.right, ec))) {
+        pair.left = decode_image(p.left, flag_);
+        pair.right = decode_image(p.right, flag_);
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ready_.push_back(std::move(pair));
+      }
+      changed_.notify_all();
+    }
+  }
+
+  const DatasetReader& reader_;
+  const size_t ahead_;
+  const int flag_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<Pair> ready_;
+  bool stop_ = false;
+  std::thread thread_;  // last: starts once the members above exist
+};
+
 DatasetReader::~DatasetReader() = default;
 
 bool DatasetReader::next_stereo(StereoFrame* f) {
-  const fs::path mav = fs::path(dir_) / "mav0";
   // Consumes exactly one row, so that the merge in next() re-checks the order after a skip.
   if (cam_i_ < cam0_rows_.size()) {
-    const FileRow& row = cam0_rows_[cam_i_++];
+    const size_t i = cam_i_++;
+    const StereoPaths p = stereo_paths(i);
     SensorCounts& c = counts_["cam0"];
-    f->t_ns = row.t_ns;
-    f->left_path = (mav / "cam0" / "data" / row.file).string();
-    f->right_path.clear();
-    f->t_right_ns = row.t_ns;
-    if (rig_.cam1) {
-      auto it = std::lower_bound(cam1_rows_.begin(), cam1_rows_.end(), row.t_ns,
-                                 [](const FileRow& r, TimeNs t) { return r.t_ns < t; });
-      if (it == cam1_rows_.end() || it->t_ns != row.t_ns) {
-        emit(warn_, f->left_path + ": no cam1 image with the same timestamp; frame skipped");
-        ++c.skipped;
-        return false;
-      }
-      f->right_path = (mav / "cam1" / "data" / it->file).string();
+    f->t_ns = cam0_rows_[i].t_ns;
+    f->left_path = p.left;
+    f->right_path = p.right;
+    f->t_right_ns = f->t_ns;
+    if (p.right_missing) {
+      emit(warn_, f->left_path + ": no cam1 image with the same timestamp; frame skipped");
+      ++c.skipped;
+      return false;
     }
     if (!fs::exists(f->left_path) || (!f->right_path.empty() && !fs::exists(f->right_path))) {
       emit(warn_, (fs::exists(f->left_path) ? f->right_path : f->left_path) + ": image file missing; frame skipped");
@@ -260,8 +357,13 @@ bool DatasetReader::next_stereo(StereoFrame* f) {
     }
     if (opt_.load_images) {
       const int flag = opt_.grey_images ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED;
-      f->left = cv::imread(f->left_path, flag);
-      f->right = f->right_path.empty() ? cv::Mat() : cv::imread(f->right_path, flag);
+      if (opt_.decode_ahead_frames > 0) {
+        if (!decoder_) decoder_ = std::make_unique<Decoder>(*this, i, opt_.decode_ahead_frames, flag);
+        decoder_->take(i, &f->left, &f->right);
+      } else {
+        f->left = decode_image(f->left_path, flag);
+        f->right = decode_image(f->right_path, flag);
+      }
       if (f->left.empty() || (!f->right_path.empty() && f->right.empty())) {
         emit(warn_, (f->left.empty() ? f->left_path : f->right_path) + ": image unreadable; frame skipped");
         ++c.skipped;

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "../common/process_temp_dir.h"
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -254,4 +255,50 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
   REQUIRE(r.ground_truth().size() == 20);
   CHECK(r.ground_truth().back().T_WI.p.x() == Approx(19.0));
   CHECK(r.rig().cam1->T_BS.p.x() == Approx(0.1));
+}
+
+TEST_CASE("decoding ahead on a worker thread gives the same measurements, warnings and counts", "[dataset]") {
+  const fs::path root = make_quirky_sequence();
+  // One more fault: an image file that exists but is not a PNG.
+  const fs::path cam1 = root / "mav0" / "cam1" / "data";
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(cam1)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  REQUIRE(files.size() == 10);
+  write_text(files[6], "not a PNG");
+
+  struct Read {
+    std::vector<std::string> items, warnings;
+    long long cam_skipped = 0;
+  };
+  auto read_all = [&](int ahead, size_t stop_after) {
+    Read out;
+    DatasetReaderOptions o;
+    o.decode_ahead_frames = ahead;
+    DatasetReader reader(root.string(), o, [&](const std::string& w) { out.warnings.push_back(w); });
+    Measurement m;
+    while (out.items.size() < stop_after && reader.next(&m)) {
+      std::string item = std::to_string(m.index()) + "@" + std::to_string(timestamp_of(m));
+      if (auto* f = std::get_if<StereoFrame>(&m))
+        item += " " + std::to_string(cv::mean(f->left)[0]) + "/" + std::to_string(cv::mean(f->right)[0]);
+      out.items.push_back(item);
+    }
+    out.cam_skipped = reader.counts().at("cam0").skipped;
+    return out;  // a reader destroyed mid-stream stops its worker
+  };
+  const Read inline_read = read_all(0, 1000);
+  CHECK(inline_read.cam_skipped == 2);  // the missing cam0 file and the unreadable cam1 file
+  bool unreadable = false;
+  for (const auto& w : inline_read.warnings) unreadable = unreadable || w.find("image unreadable") != std::string::npos;
+  CHECK(unreadable);
+  for (int ahead : {1, 2, 16}) {
+    const Read r = read_all(ahead, 1000);
+    CHECK(r.items == inline_read.items);
+    CHECK(r.warnings == inline_read.warnings);
+    CHECK(r.cam_skipped == inline_read.cam_skipped);
+  }
+  // Stopped after a few frames: the first items agree and the destructor does not hang.
+  const Read part = read_all(2, 30);
+  REQUIRE(part.items.size() == 30);
+  CHECK(std::equal(part.items.begin(), part.items.end(), inline_read.items.begin()));
 }

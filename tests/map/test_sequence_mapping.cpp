@@ -62,16 +62,19 @@ TEST_CASE("sequence mapping with ground-truth poses: offsets and extrinsics appl
   const TimeNs sonar_offset_ns = 40'000'000;  // t_imu = t_sonar + 40 ms: at 1.2 m/s, 5 cm if ignored
   {
     DatasetWriter w(dir.string());
-    SensorInfo imu{"imu0", "imu", "test IMU"};
+    SensorInfo imu;
+    imu.name = "imu0", imu.sensor_type = "imu", imu.comment = "test IMU";
     imu.rate_hz = 100;
     imu.imu = ImuNoise{};
     w.write_sensor(imu);
     for (const char* n : {"cam0", "cam1"}) {
-      SensorInfo cam{n, "camera", "test camera"};
+      SensorInfo cam;
+      cam.name = n, cam.sensor_type = "camera", cam.comment = "test camera";
       cam.rate_hz = 10, cam.camera = K, cam.T_BS = T_BC();
       w.write_sensor(cam);
     }
-    SensorInfo so{"sonar0", "sonar3d", "test sonar"};
+    SensorInfo so;
+    so.name = "sonar0", so.sensor_type = "sonar3d", so.comment = "test sonar";
     so.rate_hz = 5, so.T_BS = T_BSo(), so.sonar = geo, so.time_offset_ns = sonar_offset_ns;
     w.write_sensor(so);
     for (TimeNs t = kT0; t <= kT0 + sec_to_ns(kDuration); t += 10'000'000) {
@@ -86,7 +89,7 @@ TEST_CASE("sequence mapping with ground-truth poses: offsets and extrinsics appl
       const TimeNs t_imu = kT0 + 23'000'000 + i * 200'000'000;  // between ground-truth rows
       const TimeNs t_img = t_imu - 15'000'000;  // the newest image before the scan colours it
       const cv::Mat img = test::render_image(scene, T_WI_at(t_img) * T_BC(), K);
-      REQUIRE(cv::countNonZero(img.reshape(1)) > img.total());  // the camera sees the scene
+      REQUIRE(static_cast<size_t>(cv::countNonZero(img.reshape(1))) > img.total());  // the camera sees the scene
       w.add_stereo(t_img, img, img);
       SonarScan s = test::simulate_scan(scene, T_WI_at(t_imu) * T_BSo(), geo, 0.005, &rng);
       s.t_ns = t_imu - sonar_offset_ns;  // sensor clock

@@ -52,6 +52,7 @@ int run_bench(const BenchArgs& a) {
     o.out_dir = (fs::path(a.out) / mode).string();
     o.config.run.mode = mode;
     o.config.run.build_map = mode != "vio";
+    o.config.run.decode_ahead_frames = 0;  // one core: the images are decoded in line
     o.plots = false;
     const RunResult r = run_sequence(o);
     std::printf("%s: %.1f s of data in %.2f s = %.1fx real time, peak memory %.0f MiB\n", mode.c_str(), r.sequence_s,

@@ -151,6 +151,7 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   DatasetReaderOptions ro;
   ro.use_cameras = r.mode != "sio" || opt.config.run.build_map;
   ro.sonar_recording_loader = sonar::load_sonar_recording;
+  ro.decode_ahead_frames = std::max(opt.config.run.decode_ahead_frames, 0);
   DatasetReader reader(opt.sequence, ro, warn);
   System sys(opt.config, reader.rig());
   Trajectory imu_traj;

@@ -3,7 +3,8 @@
 //
 // DatasetReader streams IMU samples, stereo frames and sonar scans one at a time in timestamp
 // order across all sensors (a k-way merge). Only the small per-sensor indexes are held in memory;
-// images and scans are loaded when their measurement is returned.
+// images and scans are loaded when their measurement is returned (stereo pairs optionally a few
+// frames ahead on a worker thread: DatasetReaderOptions::decode_ahead_frames).
 //
 // Bad input policy (each case is tested):
 //  - missing mav0/imu0 or its sensor.yaml, a missing required key, a malformed sensor.yaml: stop
@@ -50,6 +51,10 @@ struct DatasetReaderOptions {
   bool use_sonar = true;
   bool load_images = true;        // false: StereoFrame carries paths only
   bool grey_images = false;       // load as 8-bit grey instead of the file's colour
+  // Stereo pairs decoded ahead of next() on one worker thread (0: decoded in next()). Decoding
+  // PNGs costs more than the estimator on colour sequences; ahead, it overlaps with it. The
+  // measurements, warnings and counts are the same either way.
+  int decode_ahead_frames = 0;
   SonarRecordingLoader sonar_recording_loader;  // for sonar0/*.sonar files
 };
 
@@ -85,6 +90,12 @@ class DatasetReader {
 
  private:
   struct ImuStream;
+  class Decoder;
+  struct StereoPaths {
+    std::string left, right;  // right is empty without cam1
+    bool right_missing = false;  // cam1 has no image with the same timestamp
+  };
+  StereoPaths stereo_paths(size_t cam0_row) const;
   bool next_stereo(StereoFrame* f);
   bool next_sonar(SonarScan* s);
 
@@ -98,6 +109,7 @@ class DatasetReader {
   size_t cam_i_ = 0, sonar_i_ = 0;
   std::vector<GroundTruthState> ground_truth_;
   std::map<std::string, SensorCounts> counts_;
+  std::unique_ptr<Decoder> decoder_;  // started on the first stereo frame; joined by ~DatasetReader
 };
 
 // Writes a sequence folder (used by the simulator). Files are streamed as they are added.

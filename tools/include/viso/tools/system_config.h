@@ -17,11 +17,13 @@ struct RunParams {
   std::string mode = "viso";   // viso | vio | sio
   bool build_map = true;       // colour octree + mesh from the sonar scans
   bool realtime = false;       // pace the replay at sensor time instead of as fast as possible
+  int decode_ahead_frames = 8;  // stereo pairs decoded ahead on a second thread (0: in line)
   template <class V>
   void visit(V& v) {
     v("mode", mode, "viso (camera + IMU + sonar), vio (camera + IMU) or sio (sonar + IMU)");
     v("build_map", build_map, "build the colour octree and mesh from the sonar scans");
     v("realtime", realtime, "pace the replay at sensor time");
+    v("decode_ahead_frames", decode_ahead_frames, "stereo pairs decoded ahead on a second thread (0: in line)");
   }
 };
 
