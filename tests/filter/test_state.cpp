@@ -113,6 +113,28 @@ TEST_CASE("augment, marginalise and update keep the joint Gaussian exact", "[fil
   CHECK_THROWS(st.marginalize(&st.imu()));
 }
 
+TEST_CASE("the Mahalanobis distance never exceeds |r|^2 / sigma^2 (the gate's shortcut)", "[filter][state]") {
+  // The visual gate passes a feature on |r|^2 / sigma^2 < limit without forming S; that is the
+  // full test's decision only because S = H P H^T + sigma^2 I >= sigma^2 I.
+  std::mt19937 rng(11);
+  State st(ImuState(), random_spd(15, rng));
+  auto* c = st.augment(std::make_unique<PoseBlock>("clone", Pose()), {&st.imu()}, randm(6, 15, rng));
+  int tight = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    LinearSystem ls;
+    ls.blocks = {c, &st.imu()};
+    const int rows = 1 + trial % 9;
+    const double scale = std::pow(10.0, -3.0 + 0.03 * trial);  // |H P H^T| from << sigma^2 to >> sigma^2
+    ls.H = scale * randm(rows, 21, rng);
+    ls.r = randm(rows, 1, rng);
+    ls.noise_var = 0.25;
+    const double m2 = st.mahalanobis2(ls), bound = ls.r.squaredNorm() / ls.noise_var;
+    CHECK(m2 <= bound * (1.0 + 1e-12));
+    if (m2 > 0.99 * bound) ++tight;
+  }
+  CHECK(tight > 10);  // with H P H^T << sigma^2 the bound is tight: it is not trivially loose
+}
+
 TEST_CASE("QR compression and left-nullspace projection preserve the update", "[filter][state]") {
   std::mt19937 rng(5);
   const Eigen::MatrixXd P0 = random_spd(15, rng);

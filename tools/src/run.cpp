@@ -69,6 +69,7 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
                  {"features_tracked_per_frame", c.frames ? double(c.features_tracked) / c.frames : 0.0},
                  {"visual_updates", c.visual_updates},
                  {"visual_features_gated", c.visual_gated},
+                 {"visual_gate_full_tests", c.visual_gate_full_tests},
                  {"visual_features_failed", c.visual_failed},
                  {"zero_velocity_updates", c.zupts},
                  {"sonar_updates", c.sonar_updates},

@@ -72,6 +72,7 @@ void System::on_frame(const StereoFrame& f) {
   const auto& st = visual_->stats();
   counts_.visual_updates = st.updates;
   counts_.visual_gated = st.gated_out;
+  counts_.visual_gate_full_tests = visual_->msckf().gate_full_tests();
   counts_.visual_failed = st.failed;
   for (; vision_events_seen_ < visual_->events().size(); ++vision_events_seen_) {
     const auto& e = visual_->events()[vision_events_seen_];

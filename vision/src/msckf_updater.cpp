@@ -160,10 +160,16 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
     one.H = std::move(lin.H_x);
     one.r = std::move(lin.r);
     one.noise_var = sigma * sigma;
-    const double m2 = f.state().mahalanobis2(one);
-    if (!(m2 < params_.chi2_multiplier * chi2_(one.rows()))) {
-      ++stats_.gated_out;
-      continue;
+    // Chi-square gate. S = H P H^T + sigma^2 I >= sigma^2 I, so r^T S^-1 r <= |r|^2 / sigma^2: a
+    // residual inside the gate at pixel noise alone passes without forming S (the same decision
+    // as the full test, which costs rows x n^2 for the n columns of the feature's blocks).
+    const double limit = params_.chi2_multiplier * chi2_(one.rows());
+    if (!(one.r.squaredNorm() / one.noise_var < limit)) {
+      ++gate_full_tests_;
+      if (!(f.state().mahalanobis2(one) < limit)) {
+        ++stats_.gated_out;
+        continue;
+      }
     }
     acc.add(one.blocks, one.H, one.r);
     last_p_FinW_.push_back(p_FinW);

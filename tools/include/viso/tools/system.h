@@ -28,7 +28,7 @@ struct SystemCounts {
   long long frames_before_init = 0;
   long long scans_before_init = 0;
   long long features_tracked = 0;       // sum over frames of tracked features
-  long long visual_updates = 0, visual_gated = 0, visual_failed = 0;
+  long long visual_updates = 0, visual_gated = 0, visual_failed = 0, visual_gate_full_tests = 0;
   long long zupts = 0;
   long long sonar_updates = 0, sonar_gated = 0, sonar_inliers = 0, sonar_features = 0;
   TimeNs init_t_ns = -1;

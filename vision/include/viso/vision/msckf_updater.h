@@ -110,6 +110,7 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   // Timings of the last process() call, ms: wall clock and this thread's CPU time.
   double last_update_ms() const { return last_update_ms_; }
   double last_update_cpu_ms() const { return last_update_cpu_ms_; }
+  long long gate_full_tests() const { return gate_full_tests_; }
   std::size_t num_tracked_features() const { return tracks_.size(); }
   // Features triangulated and accepted (chi-square gate passed) by the last process() call, in
   // the world frame (landmarks for the sonar-camera calibration's refined stage).
@@ -129,6 +130,7 @@ class MsckfUpdater : public filter::UpdaterFor<FrameTracks> {
   double last_update_ms_ = 0.0;
   std::vector<Vec3> last_p_FinW_;
   double last_update_cpu_ms_ = 0.0;
+  long long gate_full_tests_ = 0;  // features whose gate needed S (the rest passed on |r|^2 / sigma^2)
   std::unordered_map<TimeNs, filter::CloneBlock*> clone_index_;  // window by camera stamp
 };
 
