@@ -12,6 +12,10 @@ namespace {
 constexpr int kBins = 256;
 using v4i = std::int32_t __attribute__((vector_size(16)));
 using v4u = std::uint32_t __attribute__((vector_size(16)));
+using v4f = float __attribute__((vector_size(16)));
+using v4s = std::int16_t __attribute__((vector_size(8)));
+using v8s = std::int16_t __attribute__((vector_size(16)));
+using v8u8 = std::uint8_t __attribute__((vector_size(8)));
 
 // Tile-centre coordinate of pixel i for tiles of `size` pixels, as cv::CLAHE computes it:
 // f = i / size - 0.5, the pair (floor f, floor f + 1) and the weight f - floor f of the second.
@@ -24,13 +28,6 @@ Centre centre(int i, float inv_size) {
   const int a = static_cast<int>(std::floor(f));
   return {a, f - static_cast<float>(a)};
 }
-// Blend weights in 10-bit fixed point: the blend of 8-bit values stays below 2^31 and its
-// rounding below a tenth of a grey level on average.
-constexpr int kWeightBits = 10;
-constexpr std::int32_t kOne = 1 << kWeightBits;
-constexpr std::int32_t kHalf = 1 << (2 * kWeightBits - 1);
-std::int32_t fixed(float w) { return static_cast<std::int32_t>(w * kOne + 0.5f); }
-
 }  // namespace
 
 Clahe::Clahe(double clip_limit, int tiles_x, int tiles_y)
@@ -116,19 +113,20 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
   for (int x = 0; x < W; ++x) {
     const Centre c = centre(x, inv_w);
     const bool inner = c.first >= 0 && c.first < tiles_x_ - 1;  // else both maps are the same
-    wx_[x] = inner ? fixed(c.weight) : 0;
+    wx_[x] = inner ? c.weight : 0.0f;
     const int s = std::clamp(c.first + 1, 0, tiles_x_);
     span_end_[s] = x + 1;
   }
   for (int s = 1; s <= tiles_x_; ++s) span_end_[s] = std::max(span_end_[s], span_end_[s - 1]);
 
   out->create(H, W, CV_8UC1);
+  q_.resize(W);
   packed_.resize(static_cast<size_t>(tiles_x_ + 1) * kBins);
   int band = -2;
   for (int y = 0; y < H; ++y) {
     const Centre c = centre(y, inv_h);
     const bool inner = c.first >= 0 && c.first < tiles_y_ - 1;
-    const std::int32_t wy = inner ? fixed(c.weight) : 0, wy1 = kOne - wy;
+    const float wy = inner ? c.weight : 0.0f;
     if (c.first != band) {
       // Pack, per grey level, the maps of the four tiles around this band and each column pair:
       // bytes (top-left, top-right, bottom-left, bottom-right).
@@ -148,36 +146,41 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
     }
     const std::uint8_t* s_row = src->ptr<std::uint8_t>(y);
     std::uint8_t* d_row = out->ptr<std::uint8_t>(y);
-    const v4i wy_v = {wy, wy, wy, wy}, wy1_v = {wy1, wy1, wy1, wy1};
-    const v4u byte = {255u, 255u, 255u, 255u};
-    const v4i half = {kHalf, kHalf, kHalf, kHalf};
-    int x = 0;
-    for (int s = 0; s <= tiles_x_; ++s) {
+    // Gather: the packed maps of each pixel's grey level (its column pair's table).
+    std::uint32_t* q_row = q_.data();
+    for (int s = 0, x = 0; s <= tiles_x_; ++s) {
       const std::uint32_t* t = &packed_[static_cast<size_t>(s) * kBins];
-      const int end = span_end_[s];
-      // Four pixels at a time: one packed load each, the bilinear blend in fixed point,
-      // result = ((tl + (tr - tl) wx) (1 - wy) + (bl + (br - bl) wx) wy), rounded.
-      for (; x + 4 <= end; x += 4) {
-        const v4u q = {t[s_row[x]], t[s_row[x + 1]], t[s_row[x + 2]], t[s_row[x + 3]]};
-        v4i wx;
-        std::memcpy(&wx, &wx_[x], sizeof(wx));
-        const v4i tl = __builtin_convertvector(q & byte, v4i);
-        const v4i tr = __builtin_convertvector((q >> 8) & byte, v4i);
-        const v4i bl = __builtin_convertvector((q >> 16) & byte, v4i);
-        const v4i br = __builtin_convertvector(q >> 24, v4i);
-        const v4i top = tl * kOne + (tr - tl) * wx, bottom = bl * kOne + (br - bl) * wx;
-        const v4i res = (top * wy1_v + bottom * wy_v + half) >> (2 * kWeightBits);
-        d_row[x] = static_cast<std::uint8_t>(res[0]);
-        d_row[x + 1] = static_cast<std::uint8_t>(res[1]);
-        d_row[x + 2] = static_cast<std::uint8_t>(res[2]);
-        d_row[x + 3] = static_cast<std::uint8_t>(res[3]);
-      }
-      for (; x < end; ++x) {
-        const std::uint32_t q = t[s_row[x]];
-        const std::int32_t tl = q & 255u, tr = (q >> 8) & 255u, bl = (q >> 16) & 255u, br = q >> 24;
-        const std::int32_t top = tl * kOne + (tr - tl) * wx_[x], bottom = bl * kOne + (br - bl) * wx_[x];
-        d_row[x] = static_cast<std::uint8_t>((top * wy1 + bottom * wy + kHalf) >> (2 * kWeightBits));
-      }
+      for (const int end = span_end_[s]; x < end; ++x) q_row[x] = t[s_row[x]];
+    }
+    // Blend, 8 pixels at a time in single precision (as cv::CLAHE):
+    // result = top + (bottom - top) wy, top = tl + (tr - tl) wx, bottom = bl + (br - bl) wx.
+    const v4f wy_v = {wy, wy, wy, wy}, half = {0.5f, 0.5f, 0.5f, 0.5f};
+    const v4u byte = {255u, 255u, 255u, 255u};
+    auto blend4 = [&](int x) {
+      v4u q;
+      v4f wx;
+      std::memcpy(&q, q_row + x, sizeof(q));
+      std::memcpy(&wx, &wx_[x], sizeof(wx));
+      const v4f tl = __builtin_convertvector(__builtin_convertvector(q & byte, v4i), v4f);
+      const v4f tr = __builtin_convertvector(__builtin_convertvector((q >> 8) & byte, v4i), v4f);
+      const v4f bl = __builtin_convertvector(__builtin_convertvector((q >> 16) & byte, v4i), v4f);
+      const v4f br = __builtin_convertvector(__builtin_convertvector(q >> 24, v4i), v4f);
+      const v4f top = tl + (tr - tl) * wx, bottom = bl + (br - bl) * wx;
+      return __builtin_convertvector(top + (bottom - top) * wy_v + half, v4i);  // >= 0: truncation rounds
+    };
+    int x = 0;
+    for (; x + 8 <= W; x += 8) {
+      const v4i a = blend4(x), b = blend4(x + 4);
+      const v8s ab = __builtin_shufflevector(__builtin_convertvector(a, v4s), __builtin_convertvector(b, v4s), 0, 1, 2,
+                                             3, 4, 5, 6, 7);
+      const v8u8 bytes = __builtin_convertvector(ab, v8u8);
+      std::memcpy(d_row + x, &bytes, sizeof(bytes));
+    }
+    for (; x < W; ++x) {
+      const std::uint32_t q = q_row[x];
+      const float tl = q & 255u, tr = (q >> 8) & 255u, bl = (q >> 16) & 255u, br = q >> 24;
+      const float top = tl + (tr - tl) * wx_[x], bottom = bl + (br - bl) * wx_[x];
+      d_row[x] = static_cast<std::uint8_t>(static_cast<int>(top + (bottom - top) * wy + 0.5f));
     }
   }
 }
