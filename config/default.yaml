@@ -137,6 +137,7 @@ sonar:  # sonar front-end and updater (paper III-C)
   extrinsic_sigma_m: 0.01  # prior sigma of the T_ISo translation [m]
   chi2_probability: 0.95  # per-correspondence chi-square gate
   min_sigma_m: 0.01  # floor of the measurement sigma [m]
+  sagitta_noise: false  # point-to-plane: count the surface's sagitta between matched points as noise
   max_correspondences: 120  # residuals per keyframe at most
   pair_sigma_rad: 0  # error shared by a scan pair's rows, rotation, 1 sigma [rad]
   pair_sigma_m: 0.02  # error shared by a scan pair's rows, translation, 1 sigma [m]

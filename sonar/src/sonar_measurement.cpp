@@ -71,7 +71,7 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
         Hc.block(0, col_i, 1, 6) = q.d_e_d_Ti;
         if (ext) Hc.block(0, col_e, 1, 6) = q.d_e_d_TISo;
         r(0) = opt.use_fej ? -point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e : -q.e;
-        R(0, 0) = q.var + floor2;
+        R(0, 0) = q.var + floor2 + (opt.sagitta_noise ? q.sagitta_m * q.sagitta_m : 0.0);
       } else {
         const PointResidual q = point_to_point_residual(T_WIk_lin, T_WIi_lin, T_ISo_lin, fk, fi);
         Hc.block(0, col_k, 3, 6) = q.d_E_d_Tk;

@@ -1,5 +1,7 @@
 #include "viso/sonar/sonar_residual.h"
 
+#include <algorithm>
+
 namespace viso::sonar {
 namespace {
 
@@ -60,6 +62,15 @@ PlaneResidual point_to_plane_residual(const Pose& T_WIk, const Pose& T_WIi, cons
   const Vec3 E_I = T_WIk.R.transpose() * p.E;
   r.d_e_d_TISo.head<3>() += (n_I + M_I * E_I).cross(E_I).transpose();
   r.var = g * p.cov * g.transpose();
+  if (f_k.curvature_So.isZero()) {
+    // Two points of an arc of radius rho with normals theta apart: the second lies
+    // rho (1 - cos theta) = |E_t| tan(theta / 2) off the first's tangent plane, E_t = rho sin theta
+    // being their separation along it; tan(theta / 2) = |n_k x n_i| / (1 + n_k . n_i).
+    const Vec3 n_iW = T_WIi.R * (T_ISo.R * f_i.n_So);
+    const Vec3 E_t = p.E - n_W * n_W.dot(p.E);
+    const double cos_theta = std::max(n_W.dot(n_iW), 0.0);  // beyond 90 deg: capped at tan 45 deg
+    r.sagitta_m = n_W.cross(n_iW).norm() / (1.0 + cos_theta) * E_t.norm();
+  }
   return r;
 }
 

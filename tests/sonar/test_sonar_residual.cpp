@@ -109,3 +109,41 @@ TEST_CASE("sonar residual vanishes for the same world point", "[sonar][residual]
   fk.curvature_So.setZero();
   CHECK(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e == Approx(-sag));
 }
+
+TEST_CASE("the sagitta from the normals' angle matches a cylinder's and is zero on a plane", "[sonar][residual]") {
+  const Pose T_WIk(so3_exp(Vec3(0.0, 0.1, 0.2)), Vec3(0.0, 0.0, 0.0));
+  const Pose T_WIi(so3_exp(Vec3(0.05, 0.1, 0.3)), Vec3(0.4, -0.1, 0.05));
+  const Pose T_ISo(so3_exp(Vec3(0.0, 0.3, 0.0)), Vec3(0.3, 0.0, 0.1));
+  const Pose T_So_k_W = (T_WIk * T_ISo).inverse(), T_So_i_W = (T_WIi * T_ISo).inverse();
+  // A vertical cylinder of radius rho about (4, 1, z) in the world; both features on it, at
+  // azimuths apart by theta (chord d = 2 rho sin(theta / 2)), normals outwards.
+  for (double rho : {0.3, 1.0, 3.0}) {
+    for (double theta : {0.05, 0.2, 0.5}) {
+      auto on = [&](double a, double z) { return Vec3(4.0 + rho * std::cos(a), 1.0 + rho * std::sin(a), z); };
+      auto normal = [&](double a) { return Vec3(std::cos(a), std::sin(a), 0.0); };
+      const double a0 = 2.8;
+      SurfaceFeature fk, fi;
+      fk.p_So = T_So_k_W * on(a0, 0.2);
+      fk.n_So = T_So_k_W.R * normal(a0);
+      fi.p_So = T_So_i_W * on(a0 + theta, 0.2);
+      fi.n_So = T_So_i_W.R * normal(a0 + theta);
+      const PlaneResidual q = point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+      const double true_sagitta = rho * (1.0 - std::cos(theta));  // distance to k's tangent plane
+      INFO("rho " << rho << " theta " << theta);
+      CHECK(std::abs(q.e) == Approx(true_sagitta).epsilon(1e-9));
+      CHECK(q.sagitta_m == Approx(true_sagitta).epsilon(1e-9));  // exact on a circular arc
+      // Along the axis the cylinder is straight: no sagitta however far apart.
+      fi.p_So = T_So_i_W * on(a0, 0.2 + rho * theta);
+      fi.n_So = T_So_i_W.R * normal(a0);
+      CHECK(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).sagitta_m < 1e-12);
+    }
+  }
+  // With the curvature modelled in the residual, no sagitta noise is added.
+  SurfaceFeature fk, fi;
+  fk.p_So = Vec3(5.0, -1.0, 0.7);
+  fk.n_So = Vec3(-1.0, 0.0, 0.0);
+  fk.curvature_So = -Mat3::Identity();
+  fi.p_So = Vec3(5.0, -0.8, 0.7);
+  fi.n_So = Vec3(-1.0, 0.2, 0.0).normalized();
+  CHECK(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).sagitta_m == 0.0);
+}

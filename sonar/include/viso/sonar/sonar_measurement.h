@@ -29,6 +29,9 @@ struct SonarSystemOptions {
   bool use_fej = true;
   double chi2_probability = 0.95;  // per-correspondence gate (<= 0: no gate)
   double min_sigma_m = 0.01;       // floor of the per-axis measurement sigma [m]
+  // Point-to-plane: add the tangent plane's sagitta between the matched points
+  // (PlaneResidual::sagitta_m) to the row's variance, as a 1-sigma error.
+  bool sagitta_noise = false;
   // A scan pair's residuals share an error: the beam footprint and the voxel cut shift a whole
   // scan's features the same way for a given viewing geometry, so its rows are not independent.
   // Modelled as a relative-pose error of the current scan (1 sigma, rotation and translation)

@@ -36,6 +36,11 @@ struct PlaneResidual {
   Mat16 d_e_d_Ti = Mat16::Zero();
   Mat16 d_e_d_TISo = Mat16::Zero();
   double var = 0.0;  // Var(e) [m^2]
+  // How far the surface may leave k's tangent plane between the two points: on a surface that
+  // bends by the angle theta between the features' normals over their separation |E_t| along
+  // that plane, the sagitta |E_t| tan(theta / 2) [m], exact on a circular arc (0 when M_W models
+  // the curvature).
+  double sagitta_m = 0.0;
 };
 
 PointResidual point_to_point_residual(const Pose& T_WIk, const Pose& T_WIi, const Pose& T_ISo,

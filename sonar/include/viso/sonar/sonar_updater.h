@@ -41,6 +41,15 @@ struct SonarUpdaterParams {
   double extrinsic_sigma_m = 0.01;     // and translation
   double chi2_probability = 0.95;   // per-correspondence gate
   double min_sigma_m = 0.01;        // floor of the measurement sigma per axis [m]
+  // Point-to-plane rows: the sagitta of the surface between the matched points (estimated from
+  // the angle between their normals) counted as noise. The tangent plane of a keyframe feature
+  // misses a curved surface by about that much at the current feature: on the tank's cylinders
+  // and boulders (radius 0.3-1 m) and 10-25 cm apart, 0.5-10 cm, as large as the floor. Off by
+  // default: it makes the SIO position NEES less over-confident (20 runs: 54 -> 65 % inside,
+  // orientation 89 -> 77 %) but costs accuracy (60 s SIO tank_normal seeds 1-3 0.24 / 0.24 /
+  // 0.78 % -> 0.55 / 0.15 / 0.91 %; VISO tank_dark 0.21 %): the sonar rows' error is shared
+  // within a scan pair more than it is per row (nees_sonar's chi-square per row is 0.1).
+  bool sagitta_noise = false;
   int max_correspondences = 120;    // per keyframe, evenly subsampled inliers (cost bound)
   // The error a scan pair's rows share (sonar_measurement.h), 1 sigma. The beam footprint
   // scatters a return 5-20 cm along its beam at 45-80 deg incidence, and every voxel of a scan
@@ -77,6 +86,7 @@ struct SonarUpdaterParams {
     v("extrinsic_sigma_m", extrinsic_sigma_m, "prior sigma of the T_ISo translation [m]");
     v("chi2_probability", chi2_probability, "per-correspondence chi-square gate");
     v("min_sigma_m", min_sigma_m, "floor of the measurement sigma [m]");
+    v("sagitta_noise", sagitta_noise, "point-to-plane: count the surface's sagitta between matched points as noise");
     v("max_correspondences", max_correspondences, "residuals per keyframe at most");
     v("pair_sigma_rad", pair_sigma_rad, "error shared by a scan pair's rows, rotation, 1 sigma [rad]");
     v("pair_sigma_m", pair_sigma_m, "error shared by a scan pair's rows, translation, 1 sigma [m]");
