@@ -39,8 +39,9 @@ void check_against_opencv(const cv::Mat& img, double clip, int tx, int ty) {
   double max_diff = 0.0;
   cv::minMaxLoc(diff, nullptr, &max_diff);
   INFO(img.cols << "x" << img.rows << " clip " << clip << " tiles " << tx << "x" << ty);
-  CHECK(max_diff <= 1.0);               // blend rounding: at most one grey level
-  CHECK(cv::mean(diff)[0] < 0.05);  // and rarely that (3-4 % of pixels at clip 40)
+  CHECK(max_diff <= 1.0);  // rounding (cv rounds half to even, float operations may fuse): one grey level
+  INFO("mean difference " << cv::mean(diff)[0]);
+  CHECK(cv::mean(diff)[0] < 0.02);  // and rarely that (cv::CLAHE's order of operations)
 }
 
 }  // namespace

@@ -152,9 +152,10 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
       const std::uint32_t* t = &packed_[static_cast<size_t>(s) * kBins];
       for (const int end = span_end_[s]; x < end; ++x) q_row[x] = t[s_row[x]];
     }
-    // Blend, 8 pixels at a time in single precision (as cv::CLAHE):
-    // result = top + (bottom - top) wy, top = tl + (tr - tl) wx, bottom = bl + (br - bl) wx.
-    const v4f wy_v = {wy, wy, wy, wy}, half = {0.5f, 0.5f, 0.5f, 0.5f};
+    // Blend, 8 pixels at a time in single precision, in cv::CLAHE's order of operations:
+    // result = top (1 - wy) + bottom wy, top = tl (1 - wx) + tr wx, bottom = bl (1 - wx) + br wx.
+    const v4f wy_v = {wy, wy, wy, wy}, wy1_v = {1.0f - wy, 1.0f - wy, 1.0f - wy, 1.0f - wy};
+    const v4f one = {1.0f, 1.0f, 1.0f, 1.0f}, half = {0.5f, 0.5f, 0.5f, 0.5f};
     const v4u byte = {255u, 255u, 255u, 255u};
     auto blend4 = [&](int x) {
       v4u q;
@@ -165,8 +166,8 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
       const v4f tr = __builtin_convertvector(__builtin_convertvector((q >> 8) & byte, v4i), v4f);
       const v4f bl = __builtin_convertvector(__builtin_convertvector((q >> 16) & byte, v4i), v4f);
       const v4f br = __builtin_convertvector(__builtin_convertvector(q >> 24, v4i), v4f);
-      const v4f top = tl + (tr - tl) * wx, bottom = bl + (br - bl) * wx;
-      return __builtin_convertvector(top + (bottom - top) * wy_v + half, v4i);  // >= 0: truncation rounds
+      const v4f top = tl * (one - wx) + tr * wx, bottom = bl * (one - wx) + br * wx;
+      return __builtin_convertvector(top * wy1_v + bottom * wy_v + half, v4i);  // >= 0: truncation rounds
     };
     int x = 0;
     for (; x + 8 <= W; x += 8) {
@@ -179,8 +180,8 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
     for (; x < W; ++x) {
       const std::uint32_t q = q_row[x];
       const float tl = q & 255u, tr = (q >> 8) & 255u, bl = (q >> 16) & 255u, br = q >> 24;
-      const float top = tl + (tr - tl) * wx_[x], bottom = bl + (br - bl) * wx_[x];
-      d_row[x] = static_cast<std::uint8_t>(static_cast<int>(top + (bottom - top) * wy + 0.5f));
+      const float top = tl * (1.0f - wx_[x]) + tr * wx_[x], bottom = bl * (1.0f - wx_[x]) + br * wx_[x];
+      d_row[x] = static_cast<std::uint8_t>(static_cast<int>(top * (1.0f - wy) + bottom * wy + 0.5f));
     }
   }
 }
