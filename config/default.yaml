@@ -139,8 +139,9 @@ sonar:  # sonar front-end and updater (paper III-C)
   min_sigma_m: 0.01  # floor of the measurement sigma [m]
   sagitta_noise: false  # point-to-plane: count the surface's sagitta between matched points as noise
   max_correspondences: 120  # residuals per keyframe at most
+  anchor_noise: true  # add each scan's feature registration error to its clone (shared by all its pairs)
   pair_sigma_rad: 0  # error shared by a scan pair's rows, rotation, 1 sigma [rad]
-  pair_sigma_m: 0.02  # error shared by a scan pair's rows, translation, 1 sigma [m]
+  pair_sigma_m: 0  # error shared by a scan pair's rows, translation, 1 sigma [m]
   pair_sigma_sio_m: 0  # the same in SIO mode (no camera) [m]
   min_inliers: 15  # inliers needed from a keyframe
 map:  # photometric dense map

@@ -110,7 +110,8 @@ bool Filter::angular_velocity_at(TimeNs t_ns, Vec3* w_I) const {
   return true;
 }
 
-CloneBlock* Filter::augment_clone(TimeNs t_sensor_ns, const std::string& group, const VectorBlock* td) {
+CloneBlock* Filter::augment_clone(TimeNs t_sensor_ns, const std::string& group, const VectorBlock* td,
+                                  const Eigen::Matrix<double, 6, 6>* pose_noise_I) {
   const TimeNs t_imu = t_sensor_ns + (td ? static_cast<TimeNs>(std::llround(td->value(0) * 1e9)) : 0);
   if (clone_at(group, t_sensor_ns)) return nullptr;
   if (!propagate_to(t_imu)) return nullptr;
@@ -130,7 +131,14 @@ CloneBlock* Filter::augment_clone(TimeNs t_sensor_ns, const std::string& group, 
     J.block<3, 1>(3, 15) = imu.value.v_IinW;
     from.push_back(td);
   }
-  return st.augment(std::move(clone), from, J);
+  if (!pose_noise_I) return st.augment(std::move(clone), from, J);
+  if (!pose_noise_I->allFinite()) throw std::invalid_argument("Filter::augment_clone: pose noise is not finite");
+  // [dtheta_W; dp_IinW] = blockdiag(R_WI, R_WI) [dtheta_I; dp_I].
+  Eigen::Matrix<double, 6, 6> G = Eigen::Matrix<double, 6, 6>::Zero();
+  G.topLeftCorner<3, 3>() = imu.value.R_WI;
+  G.bottomRightCorner<3, 3>() = imu.value.R_WI;
+  const Eigen::MatrixXd Q = G * (0.5 * (*pose_noise_I + pose_noise_I->transpose())) * G.transpose();
+  return st.augment(std::move(clone), from, J, Q);
 }
 
 std::vector<CloneBlock*> Filter::clones(const std::string& group) const {

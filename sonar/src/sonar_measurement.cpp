@@ -11,6 +11,31 @@
 
 namespace viso::sonar {
 
+Eigen::Matrix<double, 6, 6> scan_anchor_noise_I(const std::vector<SurfaceFeature>& f, const Pose& T_ISo,
+                                                double min_sigma_m, double max_sigma_m) {
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  Mat6 A = Mat6::Zero();  // information about [dtheta_I, dp_I]
+  for (const SurfaceFeature& ft : f) {
+    const Vec3 n_I = T_ISo.R * ft.n_So;
+    const Vec3 q_I = T_ISo.R * ft.p_So + T_ISo.p;
+    const double var = n_I.dot(T_ISo.R * ft.cov_So * T_ISo.R.transpose() * n_I) + min_sigma_m * min_sigma_m;
+    if (!(var > 0.0) || !q_I.allFinite() || !n_I.allFinite()) continue;
+    Vec6 J;
+    J << q_I.cross(n_I), n_I;  // d(n^T (Exp(dtheta) q + dp)) / d[dtheta, dp]
+    A.noalias() += J * J.transpose() / var;
+  }
+  // Eigen-decompose with the rotation scaled by 1 m (both halves in metres), cap weak directions.
+  const double max_var = max_sigma_m * max_sigma_m;
+  const Eigen::SelfAdjointEigenSolver<Mat6> es(0.5 * (A + A.transpose()));
+  Vec6 d;
+  for (int a = 0; a < 6; ++a) {
+    const double lambda = es.eigenvalues()(a);
+    d(a) = lambda > 1.0 / max_var ? 1.0 / lambda : max_var;
+  }
+  return es.eigenvectors() * d.asDiagonal() * es.eigenvectors().transpose();
+}
+
 filter::LinearSystem build_sonar_system(const filter::State& state, const filter::PoseBlock& clone_i,
                                         const std::vector<SurfaceFeature>& f_i,
                                         const std::vector<SonarPairObservation>& pairs,

@@ -34,7 +34,9 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
     ++stats_.failed;
     return {};
   }
-  filter::CloneBlock* clone = f.augment_clone(scan.t_ns, kGroup);
+  Eigen::Matrix<double, 6, 6> anchor;
+  if (p_.anchor_noise) anchor = scan_anchor_noise_I(feats, T_ISo(), p_.min_sigma_m);
+  filter::CloneBlock* clone = f.augment_clone(scan.t_ns, kGroup, nullptr, p_.anchor_noise ? &anchor : nullptr);
   if (!clone) {  // IMU does not cover the ping, or a duplicate stamp
     ++stats_.failed;
     return {};

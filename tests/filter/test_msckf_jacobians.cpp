@@ -2,6 +2,7 @@
 // feature), the time-offset Jacobian of a clone, and stereo multi-view triangulation.
 #include <catch2/catch.hpp>
 #include <random>
+#include <limits>
 
 #include "sim_feature_world.h"
 #include <sstream>
@@ -169,4 +170,38 @@ TEST_CASE("MSCKF params are visitable for the config", "[vision][msckf][config]"
   CHECK(yaml.find("max_clones: 11") != std::string::npos);
   CHECK(yaml.find("triangulation:") != std::string::npos);
   CHECK(yaml.find("max_reproj_error") != std::string::npos);
+}
+
+TEST_CASE("a clone with pose noise adds that noise, rotated into W, and keeps its correlations",
+          "[filter][state]") {
+  Fixture a, b;  // the same IMU data and clones
+  Eigen::Matrix<double, 6, 6> Q_I;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd;
+  Eigen::Matrix<double, 6, 6> M;
+  for (int i = 0; i < 36; ++i) M(i) = nd(rng) * 1e-3;
+  Q_I = M * M.transpose();
+  const TimeNs t = sec_to_ns(0.75);
+  const CloneBlock* ca = a.f->augment_clone(t, "sonar");
+  const CloneBlock* cb = b.f->augment_clone(t, "sonar", nullptr, &Q_I);
+  REQUIRE(ca);
+  REQUIRE(cb);
+  const Mat3 R_WI = cb->value.R;
+  Eigen::Matrix<double, 6, 6> G = Eigen::Matrix<double, 6, 6>::Zero();
+  G.topLeftCorner<3, 3>() = R_WI;
+  G.bottomRightCorner<3, 3>() = R_WI;
+  const Eigen::MatrixXd Pa = a.f->state().covariance(), Pb = b.f->state().covariance();
+  const int o = cb->offset(), n = Pb.rows();
+  REQUIRE(Pa.rows() == n);
+  // The clone's own block grows by G Q_I G^T; everything else, its cross terms included, is as
+  // without noise (the noise is independent of the rest of the state).
+  const Eigen::MatrixXd dP = Pb - Pa;
+  CHECK((dP.block(o, o, 6, 6) - G * Q_I * G.transpose()).norm() < 1e-12);
+  Eigen::MatrixXd rest = dP;
+  rest.block(o, o, 6, 6).setZero();
+  CHECK(rest.norm() < 1e-15);
+  // A noise that is not finite is refused.
+  Eigen::Matrix<double, 6, 6> bad = Q_I;
+  bad(2, 3) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS(b.f->augment_clone(sec_to_ns(0.85), "sonar", nullptr, &bad));
 }

@@ -280,3 +280,93 @@ TEST_CASE("sonar linear system: a scan pair's shared error bounds what its rows 
   const Eigen::MatrixXd Ip_expect = Ip_ind * (Eigen::MatrixXd::Identity(6, 6) + Sigma_p * Ip_ind).inverse();
   CHECK((Ip_sh - Ip_expect).norm() < 1e-6 * Ip_expect.norm());
 }
+
+TEST_CASE("a scan's anchor noise is the covariance of its features' registration error", "[sonar][updater]") {
+  // Features on a floor, two walls and a sphere, in a sonar frame mounted at an angle.
+  std::mt19937 rng(17);
+  std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> ud(-1.0, 1.0);
+  const Pose T_ISo(so3_exp(Vec3(0.3, -0.5, 0.2)), Vec3(0.25, -0.05, 0.1));
+  const Pose T_SoI = T_ISo.inverse();
+  std::vector<SurfaceFeature> feats;
+  auto add = [&](const Vec3& q_I, const Vec3& n_I) {
+    SurfaceFeature f;
+    f.p_So = T_SoI * q_I;
+    f.n_So = T_SoI.R * n_I.normalized();
+    Mat3 A;
+    for (int i = 0; i < 9; ++i) A(i) = nd(rng) * 0.01;
+    f.cov_So = A * A.transpose() + Mat3::Identity() * 1e-5;
+    feats.push_back(f);
+  };
+  for (int j = 0; j < 40; ++j) add(Vec3(3 + ud(rng), 2 * ud(rng), -2.0), Vec3(0, 0, 1));   // floor
+  for (int j = 0; j < 25; ++j) add(Vec3(6.0, 2 * ud(rng), -1 + ud(rng)), Vec3(-1, 0, 0));  // wall
+  for (int j = 0; j < 15; ++j) add(Vec3(4 + ud(rng), 3.0, -1 + ud(rng)), Vec3(0, -1, 0));  // wall
+  for (int j = 0; j < 20; ++j) {                                                            // sphere
+    const Vec3 u = Vec3(-1 + 0.5 * ud(rng), 0.5 * ud(rng), 0.5 * ud(rng)).normalized();
+    add(Vec3(4, -1, -1.5) + 0.7 * u, u);
+  }
+  const double floor_m = 0.01;
+  const Eigen::Matrix<double, 6, 6> Sigma = scan_anchor_noise_I(feats, T_ISo, floor_m);
+  REQUIRE(Sigma.allFinite());
+  REQUIRE((Sigma - Sigma.transpose()).norm() < 1e-12 * Sigma.norm());
+
+  // Monte Carlo, independent of the closed form: move each feature along its own normal by its
+  // noise (var = n^T C n + floor^2, in I), then find the rigid motion [dtheta_I, dp_I] that puts
+  // the moved features back on their planes (q' -> Exp(dtheta) q' + dp), by Gauss-Newton with
+  // numerical derivatives of that motion. Its covariance must be Sigma.
+  std::vector<Vec3> q_I, n_I;
+  std::vector<double> var;
+  for (const SurfaceFeature& f : feats) {
+    q_I.push_back(T_ISo * f.p_So);
+    n_I.push_back(T_ISo.R * f.n_So);
+    var.push_back(n_I.back().dot(T_ISo.R * f.cov_So * T_ISo.R.transpose() * n_I.back()) + floor_m * floor_m);
+  }
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  auto residuals = [&](const std::vector<Vec3>& moved, const Vec6& x) {
+    Eigen::VectorXd r(moved.size());
+    const Mat3 R = so3_exp(x.head<3>());
+    for (std::size_t j = 0; j < moved.size(); ++j)
+      r(j) = n_I[j].dot(R * moved[j] + x.tail<3>() - q_I[j]) / std::sqrt(var[j]);
+    return r;
+  };
+  const Eigen::Matrix<double, 6, 6> Sigma_inv = Sigma.inverse();
+  const int trials = 1500;
+  double nees = 0.0;
+  Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int t = 0; t < trials; ++t) {
+    std::vector<Vec3> moved(q_I.size());
+    for (std::size_t j = 0; j < q_I.size(); ++j) moved[j] = q_I[j] + nd(rng) * std::sqrt(var[j]) * n_I[j];
+    Vec6 x = Vec6::Zero();
+    for (int it = 0; it < 3; ++it) {
+      const Eigen::VectorXd r0 = residuals(moved, x);
+      Eigen::MatrixXd J(r0.size(), 6);
+      for (int a = 0; a < 6; ++a) {
+        Vec6 dx = Vec6::Zero();
+        dx(a) = 1e-6;
+        J.col(a) = (residuals(moved, x + dx) - residuals(moved, x - dx)) / 2e-6;
+      }
+      x -= (J.transpose() * J).ldlt().solve(J.transpose() * r0);
+    }
+    nees += x.dot(Sigma_inv * x);
+    C += x * x.transpose();
+  }
+  nees /= trials;
+  C /= trials;
+  // Mean of a chi-square(6): 6, standard error sqrt(12 / trials) = 0.09.
+  INFO("Monte-Carlo NEES " << nees << "\nSigma diag " << Sigma.diagonal().transpose() << "\nMC diag    "
+                           << C.diagonal().transpose());
+  CHECK(std::abs(nees - 6.0) < 0.45);
+  for (int a = 0; a < 6; ++a) CHECK(std::abs(C(a, a) / Sigma(a, a) - 1.0) < 0.15);
+
+  // One plane constrains three directions (normal translation, two tilts): the other three get
+  // the cap, max_sigma^2, instead of an unbounded variance.
+  feats.resize(40);
+  const Eigen::Matrix<double, 6, 6> S1 = scan_anchor_noise_I(feats, T_ISo, floor_m, 0.05);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(S1);
+  INFO("single-plane eigenvalues " << es.eigenvalues().transpose());
+  CHECK(es.eigenvalues()(2) < 0.5 * 0.0025);  // the three constrained ones stay below the cap
+  for (int a = 3; a < 6; ++a) CHECK(es.eigenvalues()(a) == Approx(0.0025).epsilon(1e-9));
+  // No features: every direction capped.
+  const Eigen::Matrix<double, 6, 6> S0 = scan_anchor_noise_I({}, T_ISo, floor_m, 0.05);
+  CHECK((S0 - 0.0025 * Eigen::Matrix<double, 6, 6>::Identity()).norm() < 1e-12);
+}

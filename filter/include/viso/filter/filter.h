@@ -72,8 +72,13 @@ class Filter {
   // Propagates to t_sensor + t_d (t_d = td->value(0) in s, or 0) and adds a clone of T_WI,
   // named "<group>_<t_sensor_ns>". With td, the clone's cross-covariance includes
   // d clone / d t_d = [w_W; v_W] (OpenVINS augment_clone). nullptr if the IMU does not cover it.
+  // pose_noise_I (6x6, error [dtheta_I, dp_I] in the IMU frame, rotated into the clone's
+  // [dtheta_W, dp_IinW] here), when given, is independent noise added to the clone: the clone then
+  // stands for the sensor's own registration of that instant (a sonar scan's anchor, whose feature
+  // noise every later use of the scan shares), not for the IMU pose alone.
   CloneBlock* augment_clone(TimeNs t_sensor_ns, const std::string& group,
-                            const VectorBlock* td = nullptr);
+                            const VectorBlock* td = nullptr,
+                            const Eigen::Matrix<double, 6, 6>* pose_noise_I = nullptr);
   std::vector<CloneBlock*> clones(const std::string& group) const;  // oldest first
   CloneBlock* clone_at(const std::string& group, TimeNs t_sensor_ns) const;
   UpdateResult update(const LinearSystem& ls, double chi2_limit = 0.0);

@@ -44,6 +44,20 @@ struct SonarSystemStats {
   int correspondences = 0, gated_out = 0, rows = 0;
 };
 
+// The error with which a scan's features register the scan, as its own per-feature noise implies
+// (the scan's "anchor" noise), in the IMU frame [dtheta_I, dp_I]: Sigma = (sum_j J_j^T J_j /
+// var_j)^-1 over the features' point-to-plane rows on their own planes, J_j = [(q_j x n_j)^T, n_j^T]
+// (q_j, n_j: feature point and normal in I), var_j = n_j^T C_j n_j + min_sigma_m^2 as in the
+// residual's rows. A scan's feature errors are drawn once but enter every pair the scan is in:
+// as the current scan against each of up to K keyframes, then as a keyframe against every later
+// scan until it leaves the window (tens of updates). Rows treated as independent each time claim
+// that information again and again; the part of it that moves the scan as a whole is the same
+// error each time, so it is added once, as noise of the scan's clone (Filter::augment_clone).
+// Directions the features hardly constrain get at most max_sigma (rotation scaled by 1 m).
+Eigen::Matrix<double, 6, 6> scan_anchor_noise_I(const std::vector<SurfaceFeature>& features_So,
+                                                const Pose& T_ISo, double min_sigma_m,
+                                                double max_sigma_m = 0.05);
+
 // ext: the online extrinsic block T_ISo, or nullptr to hold T_ISo_fixed constant.
 filter::LinearSystem build_sonar_system(const filter::State& state, const filter::PoseBlock& clone_i,
                                         const std::vector<SurfaceFeature>& features_i,

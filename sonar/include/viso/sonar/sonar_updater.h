@@ -51,7 +51,19 @@ struct SonarUpdaterParams {
   // within a scan pair more than it is per row (nees_sonar's chi-square per row is 0.1).
   bool sagitta_noise = false;
   int max_correspondences = 120;    // per keyframe, evenly subsampled inliers (cost bound)
-  // The error a scan pair's rows share (sonar_measurement.h), 1 sigma. The beam footprint
+  // Each scan's clone gets its features' registration error as noise (scan_anchor_noise_I), so
+  // that the error every pair with that scan shares is counted once, not once per pair: a scan is
+  // matched against up to K keyframes, and a keyframe against every later scan while it is in
+  // the window (about 25 scans at 0.25 m/s, 5 Hz, 0.3 m keyframe spacing, K = 4). Measured
+  // (60 s, seed 1; before -> after, with pair_sigma_m 0.02 -> 0 for VISO): VISO tank_normal
+  // 0.058 -> 0.034 % (VIO 0.036 %), seeds 2 / 3 0.046 / 0.055 -> 0.048 / 0.036 %, tank_dark
+  // 0.180 -> 0.192 %, tank_blackout 0.103 -> 0.045 %, lake 0.101 -> 0.065 %, tank_turbid
+  // 0.054 -> 0.069 %; SIO lake 0.74 -> 0.32 %, tank_normal seeds 1-3 0.24 / 0.24 / 0.78 ->
+  // 0.31 / 0.23 / 0.70 %; SIO NEES (nees_sonar 20 30 1) position 54 -> 80 % of scans inside the
+  // band, orientation 89 -> 58 % (now under-confident late in the run).
+  bool anchor_noise = true;
+  // An extra error a scan pair's rows share (sonar_measurement.h), 1 sigma; off by default since
+  // anchor_noise models the shared error (it was 2 cm for VISO before, see above). The beam footprint
   // scatters a return 5-20 cm along its beam at 45-80 deg incidence, and every voxel of a scan
   // cuts that slab the same way for a given viewing geometry: the rows of one pair are not
   // independent, and hundreds of them must not claim millimetre relative motion. 2 cm is the
@@ -64,7 +76,7 @@ struct SonarUpdaterParams {
   // seeds 1-3 0.24 / 0.24 / 0.78 % against 0.41 / 0.25 / 2.4 % with 2 cm), so SIO uses
   // pair_sigma_sio_m.
   double pair_sigma_rad = 0.0;
-  double pair_sigma_m = 0.02;
+  double pair_sigma_m = 0.0;
   double pair_sigma_sio_m = 0.0;
   int min_inliers = 15;             // fewer: that keyframe gives no residuals
   // The parameters of an updater that runs without a camera (SIO).
@@ -88,6 +100,7 @@ struct SonarUpdaterParams {
     v("min_sigma_m", min_sigma_m, "floor of the measurement sigma [m]");
     v("sagitta_noise", sagitta_noise, "point-to-plane: count the surface's sagitta between matched points as noise");
     v("max_correspondences", max_correspondences, "residuals per keyframe at most");
+    v("anchor_noise", anchor_noise, "add each scan's feature registration error to its clone (shared by all its pairs)");
     v("pair_sigma_rad", pair_sigma_rad, "error shared by a scan pair's rows, rotation, 1 sigma [rad]");
     v("pair_sigma_m", pair_sigma_m, "error shared by a scan pair's rows, translation, 1 sigma [m]");
     v("pair_sigma_sio_m", pair_sigma_sio_m, "the same in SIO mode (no camera) [m]");
