@@ -108,4 +108,11 @@ TEST_CASE("a config with an unknown key or a bad mode is refused by name", "[con
   CHECK_THROWS_WITH(viso::load_system_config(p.string()), Catch::Contains("key 'run.mode'"));
   std::ofstream(p) << "msckf:\n  max_clone: 3\n";
   CHECK_THROWS_WITH(viso::load_system_config(p.string()), Catch::Contains("unknown key 'msckf.max_clone'"));
+  // A mode set in code (viso bench once passed "vio,sio" through) is refused before any output.
+  viso::RunOptions o;
+  o.sequence = (viso_test::process_temp_dir() / "no_such_sequence").string();
+  o.out_dir = (viso_test::process_temp_dir() / "bad_mode_out").string();
+  o.config.run.mode = "vio,sio";
+  CHECK_THROWS_WITH(viso::run_sequence(o), Catch::Contains("mode must be viso, vio or sio, got 'vio,sio'"));
+  CHECK_FALSE(fs::exists(o.out_dir));
 }

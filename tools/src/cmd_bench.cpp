@@ -93,7 +93,10 @@ void register_bench(CLI::App& app, ExitCode& rc) {
   cmd->add_option("--out", a->out, "working folder")->capture_default_str();
   cmd->add_option("--preset", a->preset, "simulator preset when simulating")->capture_default_str();
   cmd->add_option("--duration", a->duration_s, "seconds to simulate")->capture_default_str();
-  cmd->add_option("--modes", a->modes, "modes to run")->capture_default_str();
+  cmd->add_option("--modes", a->modes, "modes to run (vio viso sio, or vio,sio)")
+      ->capture_default_str()
+      ->delimiter(',')
+      ->check(CLI::IsMember({"viso", "vio", "sio"}));
   cmd->add_option("--threads", a->threads, "OpenCV threads (1 = the one-core figure)")->capture_default_str();
   cmd->callback([&rc, a]() {
     try {
