@@ -103,6 +103,20 @@ bool Filter::propagate_to(TimeNs t_ns) {
   return true;
 }
 
+bool Filter::predict_pose(TimeNs t_ns, Pose* T_WI) const {
+  const ImuBlock& imu = state().imu();
+  if (t_ns < imu.t_ns) return false;
+  if (t_ns == imu.t_ns) {
+    *T_WI = imu.value.T_WI();
+    return true;
+  }
+  std::vector<ImuSample> seg;
+  const TimeNs extra = static_cast<TimeNs>(params_.max_extrapolate_s * 1e9);
+  if (!buffer_.between(imu.t_ns, t_ns, &seg, extra)) return false;
+  *T_WI = propagate(imu.value, imu.value, seg, gravity_W(), noise_, false).x.T_WI();
+  return true;
+}
+
 bool Filter::angular_velocity_at(TimeNs t_ns, Vec3* w_I) const {
   ImuSample s;
   if (!buffer_.interpolate(t_ns, &s, static_cast<TimeNs>(params_.max_extrapolate_s * 1e9))) return false;

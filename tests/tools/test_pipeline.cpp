@@ -38,14 +38,20 @@ const std::string& short_sequence() {
   return dir;
 }
 
-viso::RunResult run_mode(const std::string& mode) {
+viso::RunResult run_mode(const std::string& mode, bool build_map, const std::string& out_name) {
   viso::RunOptions o;
   o.sequence = short_sequence();
-  o.out_dir = (process_dir() / mode).string();
+  o.out_dir = (process_dir() / out_name).string();
   o.config.run.mode = mode;
-  o.config.run.build_map = mode == "viso";
+  o.config.run.build_map = build_map;
   o.plots = false;
   return viso::run_sequence(o);
+}
+viso::RunResult run_mode(const std::string& mode) { return run_mode(mode, mode == "viso", mode); }
+
+std::string file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 }  // namespace
@@ -73,6 +79,13 @@ TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   REQUIRE(sio.accuracy);
   INFO("SIO: " << sio.accuracy->ate.trans.rmse << " m, " << sio.accuracy->ate.rot.rmse << " deg");
   CHECK(sio.accuracy->ate.trans.rmse < 0.06);  // 1.6 cm measured
+  // Building the map reads the camera for colour only: the SIO estimate stays the same, pose for
+  // pose (the images' poses are predicted, not propagated into the filter).
+  const viso::RunResult sio_map = run_mode("sio", true, "sio_map");
+  REQUIRE(sio_map.map_metrics);
+  const std::string traj = file_text(process_dir() / "sio" / "trajectory.txt");
+  CHECK(traj.size() > 1000);
+  CHECK(traj == file_text(process_dir() / "sio_map" / "trajectory.txt"));
   const viso::RunResult viso = run_mode("viso");
   REQUIRE(viso.accuracy);
   INFO("VISO: " << viso.accuracy->ate.trans.rmse << " m, " << viso.accuracy->ate.rot.rmse << " deg");

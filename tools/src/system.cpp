@@ -60,8 +60,11 @@ void System::on_imu(const ImuSample& s) {
 void System::on_frame(const StereoFrame& f) {
   ++counts_.frames;
   if (!visual_) {
-    if (mapper_ && filter_.initialized() && filter_.propagate_to(f.t_ns)) {
-      const Pose T_WC = filter_.state().imu().value.T_WI() * rig_.imu0.T_BS.inverse() * rig_.cam0->T_BS;
+    // SIO with a map: the image only colours the map; its pose is predicted, so that building
+    // the map leaves the estimate exactly as without it.
+    Pose T_WI;
+    if (mapper_ && filter_.initialized() && filter_.predict_pose(f.t_ns, &T_WI)) {
+      const Pose T_WC = T_WI * rig_.imu0.T_BS.inverse() * rig_.cam0->T_BS;
       mapper_->add_image(f.t_ns, f.left, T_WC);
     }
     return;

@@ -69,6 +69,10 @@ class Filter {
 
   // --- operations used by updaters -------------------------------------------------------
   bool propagate_to(TimeNs t_ns);
+  // The IMU pose at t_ns >= the state's time, integrated from the current estimate without
+  // changing the filter (for outputs, e.g. a camera pose for the map in SIO mode, which must not
+  // split the propagation or move the FEJ points). false if the IMU does not cover t_ns.
+  bool predict_pose(TimeNs t_ns, Pose* T_WI) const;
   // Propagates to t_sensor + t_d (t_d = td->value(0) in s, or 0) and adds a clone of T_WI,
   // named "<group>_<t_sensor_ns>". With td, the clone's cross-covariance includes
   // d clone / d t_d = [w_W; v_W] (OpenVINS augment_clone). nullptr if the IMU does not cover it.
