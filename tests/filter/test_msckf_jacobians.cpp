@@ -205,3 +205,23 @@ TEST_CASE("a clone with pose noise adds that noise, rotated into W, and keeps it
   bad(2, 3) = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS(b.f->augment_clone(sec_to_ns(0.85), "sonar", nullptr, &bad));
 }
+
+TEST_CASE("predict_pose gives the propagated pose and leaves the filter as it was", "[filter][state]") {
+  Fixture a, b;  // the same IMU data and clones
+  const TimeNs t0 = a.f->state().imu().t_ns;
+  const Eigen::MatrixXd P0 = a.f->state().covariance();
+  const TimeNs t = t0 + sec_to_ns(0.37);
+  Pose T;
+  REQUIRE(a.f->predict_pose(t, &T));
+  REQUIRE(b.f->propagate_to(t));
+  const Pose Tb = b.f->state().imu().value.T_WI();
+  CHECK((T.p - Tb.p).norm() < 1e-12);
+  CHECK(rotation_angle_between(T.R, Tb.R) < 1e-12);
+  CHECK(a.f->state().imu().t_ns == t0);
+  CHECK((a.f->state().covariance() - P0).norm() == 0.0);
+  Pose same;
+  REQUIRE(a.f->predict_pose(t0, &same));
+  CHECK((same.p - a.f->state().imu().value.p_IinW).norm() == 0.0);
+  CHECK_FALSE(a.f->predict_pose(t0 - 1, &same));              // the past is not predicted
+  CHECK_FALSE(a.f->predict_pose(t0 + sec_to_ns(60.0), &same));  // beyond the IMU data
+}
