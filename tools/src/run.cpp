@@ -145,7 +145,7 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
 RunResult run_sequence(const RunOptions& opt, const std::function<void(double, const std::string&)>& progress) {
   RunResult r;
   r.mode = opt.config.run.mode;
-  if (r.mode != "viso" && r.mode != "vio" && r.mode != "sio")
+  if (!is_known_mode(r.mode))
     throw InputError("run: mode must be viso, vio or sio, got '" + r.mode + "'");
   fs::create_directories(opt.out_dir);
   std::vector<std::string> warnings;

@@ -54,4 +54,7 @@ struct SystemConfig {
 // an empty path gives the defaults. Validates the values that have a fixed set of choices.
 SystemConfig load_system_config(const std::string& path);
 
+// True for the modes the system runs: viso, vio, sio.
+bool is_known_mode(const std::string& mode);
+
 }  // namespace viso
