@@ -41,7 +41,10 @@ void check_against_opencv(const cv::Mat& img, double clip, int tx, int ty) {
   INFO(img.cols << "x" << img.rows << " clip " << clip << " tiles " << tx << "x" << ty);
   CHECK(max_diff <= 1.0);  // rounding (cv rounds half to even, float operations may fuse): one grey level
   INFO("mean difference " << cv::mean(diff)[0]);
-  CHECK(cv::mean(diff)[0] < 0.02);  // and rarely that (cv::CLAHE's order of operations)
+  // And rarely that: ours blends with weights rounded to 1/256 (cv::CLAHE: float), which moves a
+  // pixel by at most |difference of the tiles' maps| / 512 before rounding: about 1 % of the pixels
+  // of camera frames and with the defaults, up to 9 % with clip 40 (unclipped maps differ most).
+  CHECK(cv::mean(diff)[0] < 0.1);
 }
 
 }  // namespace

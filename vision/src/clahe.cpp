@@ -5,17 +5,14 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace viso::vision {
 namespace {
 
 constexpr int kBins = 256;
-using v4i = std::int32_t __attribute__((vector_size(16)));
-using v4u = std::uint32_t __attribute__((vector_size(16)));
-using v4f = float __attribute__((vector_size(16)));
-using v4s = std::int16_t __attribute__((vector_size(8)));
-using v8s = std::int16_t __attribute__((vector_size(16)));
-using v8u8 = std::uint8_t __attribute__((vector_size(8)));
 
 // Tile-centre coordinate of pixel i for tiles of `size` pixels, as cv::CLAHE computes it:
 // f = i / size - 0.5, the pair (floor f, floor f + 1) and the weight f - floor f of the second.
@@ -113,7 +110,7 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
   for (int x = 0; x < W; ++x) {
     const Centre c = centre(x, inv_w);
     const bool inner = c.first >= 0 && c.first < tiles_x_ - 1;  // else both maps are the same
-    wx_[x] = inner ? c.weight : 0.0f;
+    wx_[x] = inner ? static_cast<std::uint16_t>(std::lround(c.weight * 256.0f)) : 0;
     const int s = std::clamp(c.first + 1, 0, tiles_x_);
     span_end_[s] = x + 1;
   }
@@ -152,36 +149,41 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
       const std::uint32_t* t = &packed_[static_cast<size_t>(s) * kBins];
       for (const int end = span_end_[s]; x < end; ++x) q_row[x] = t[s_row[x]];
     }
-    // Blend, 8 pixels at a time in single precision, in cv::CLAHE's order of operations:
-    // result = top (1 - wy) + bottom wy, top = tl (1 - wx) + tr wx, bottom = bl (1 - wx) + br wx.
-    const v4f wy_v = {wy, wy, wy, wy}, wy1_v = {1.0f - wy, 1.0f - wy, 1.0f - wy, 1.0f - wy};
-    const v4f one = {1.0f, 1.0f, 1.0f, 1.0f}, half = {0.5f, 0.5f, 0.5f, 0.5f};
-    const v4u byte = {255u, 255u, 255u, 255u};
-    auto blend4 = [&](int x) {
-      v4u q;
-      v4f wx;
-      std::memcpy(&q, q_row + x, sizeof(q));
-      std::memcpy(&wx, &wx_[x], sizeof(wx));
-      const v4f tl = __builtin_convertvector(__builtin_convertvector(q & byte, v4i), v4f);
-      const v4f tr = __builtin_convertvector(__builtin_convertvector((q >> 8) & byte, v4i), v4f);
-      const v4f bl = __builtin_convertvector(__builtin_convertvector((q >> 16) & byte, v4i), v4f);
-      const v4f br = __builtin_convertvector(__builtin_convertvector(q >> 24, v4i), v4f);
-      const v4f top = tl * (one - wx) + tr * wx, bottom = bl * (one - wx) + br * wx;
-      return __builtin_convertvector(top * wy1_v + bottom * wy_v + half, v4i);  // >= 0: truncation rounds
-    };
+    // Blend in 16-bit fixed point: top = tl (256 - wx) + tr wx, bottom = bl (256 - wx) + br wx
+    // (grey levels in 1/256, at most 255 * 256), then result = (top (1 - wy) + bottom wy) / 256
+    // rounded, wy in 1/65535, each product's high half taken (unsigned).
+    const int wy16 = static_cast<int>(std::lround(wy * 65535.0f));
     int x = 0;
-    for (; x + 8 <= W; x += 8) {
-      const v4i a = blend4(x), b = blend4(x + 4);
-      const v8s ab = __builtin_shufflevector(__builtin_convertvector(a, v4s), __builtin_convertvector(b, v4s), 0, 1, 2,
-                                             3, 4, 5, 6, 7);
-      const v8u8 bytes = __builtin_convertvector(ab, v8u8);
-      std::memcpy(d_row + x, &bytes, sizeof(bytes));
-    }
-    for (; x < W; ++x) {
+#if defined(__SSE2__)
+    const __m128i w2 = _mm_set1_epi16(static_cast<std::int16_t>(wy16));
+    const __m128i w1 = _mm_set1_epi16(static_cast<std::int16_t>(65535 - wy16));
+    const __m128i w256 = _mm_set1_epi16(256), low = _mm_set1_epi16(255), half = _mm_set1_epi16(128);
+    auto blend8 = [&](int x0) {
+      const __m128i q0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q_row + x0));
+      const __m128i q1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q_row + x0 + 4));
+      // Low and high 16 bits of each word, sign-extended so that the saturating pack keeps them.
+      const __m128i top2 = _mm_packs_epi32(_mm_srai_epi32(_mm_slli_epi32(q0, 16), 16),
+                                           _mm_srai_epi32(_mm_slli_epi32(q1, 16), 16));
+      const __m128i bot2 = _mm_packs_epi32(_mm_srai_epi32(q0, 16), _mm_srai_epi32(q1, 16));
+      const __m128i wx = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&wx_[x0]));
+      const __m128i wx1 = _mm_sub_epi16(w256, wx);
+      const __m128i top = _mm_add_epi16(_mm_mullo_epi16(_mm_and_si128(top2, low), wx1),
+                                        _mm_mullo_epi16(_mm_srli_epi16(top2, 8), wx));
+      const __m128i bot = _mm_add_epi16(_mm_mullo_epi16(_mm_and_si128(bot2, low), wx1),
+                                        _mm_mullo_epi16(_mm_srli_epi16(bot2, 8), wx));
+      const __m128i v = _mm_add_epi16(_mm_mulhi_epu16(top, w1), _mm_mulhi_epu16(bot, w2));
+      return _mm_srli_epi16(_mm_add_epi16(v, half), 8);
+    };
+    for (; x + 16 <= W; x += 16)
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(d_row + x), _mm_packus_epi16(blend8(x), blend8(x + 8)));
+#endif
+    for (; x < W; ++x) {  // the same arithmetic, one pixel at a time
       const std::uint32_t q = q_row[x];
-      const float tl = q & 255u, tr = (q >> 8) & 255u, bl = (q >> 16) & 255u, br = q >> 24;
-      const float top = tl * (1.0f - wx_[x]) + tr * wx_[x], bottom = bl * (1.0f - wx_[x]) + br * wx_[x];
-      d_row[x] = static_cast<std::uint8_t>(static_cast<int>(top * (1.0f - wy) + bottom * wy + 0.5f));
+      const std::uint32_t wx = wx_[x];
+      const std::uint32_t top = (q & 255u) * (256 - wx) + ((q >> 8) & 255u) * wx;
+      const std::uint32_t bot = ((q >> 16) & 255u) * (256 - wx) + (q >> 24) * wx;
+      const std::uint32_t v = ((top * (65535u - wy16)) >> 16) + ((bot * static_cast<std::uint32_t>(wy16)) >> 16);
+      d_row[x] = static_cast<std::uint8_t>((v + 128) >> 8);
     }
   }
 }

@@ -9,8 +9,10 @@
 // Why not cv::CLAHE: it is the front-end's largest single cost (two images per stereo frame).
 // Here the four maps a pixel needs are packed into one 32-bit word per grey level for each
 // (tile-row pair, tile-column pair), so a pixel costs one table load, and the bilinear blend runs
-// on 4-float vectors (plain SSE2 on x86-64: no 32-bit integer multiply, which SSE2 lacks). The
-// result equals cv::CLAHE's within one grey level (rounding), which tests/vision checks.
+// in 16-bit fixed point, eight pixels per SSE2 instruction (a scalar loop of the same arithmetic
+// elsewhere). The result equals cv::CLAHE's (single-precision float blend) within one grey level,
+// which tests/vision checks: the weights are rounded to 1/256, so a pixel whose exact value is
+// near a half grey level can round the other way.
 #include <opencv2/core.hpp>
 #include <cstdint>
 #include <vector>
@@ -34,7 +36,7 @@ class Clahe {
   cv::Mat padded_, copy_;
   std::vector<std::uint8_t> maps_;     // tiles_y x tiles_x x 256 grey-level maps
   std::vector<std::uint32_t> packed_;  // (tiles_x + 1) x 256 packed maps of the current band
-  std::vector<float> wx_;              // per column: weight of the right tile centre
+  std::vector<std::uint16_t> wx_;      // per column: weight of the right tile centre, in 1/256
   std::vector<std::uint32_t> q_;       // per column of the current row: the pixel's packed maps
   std::vector<int> span_end_;          // per tile-column pair: one past its last column
 };
