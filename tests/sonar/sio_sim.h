@@ -1,8 +1,11 @@
 #pragma once
 // Test-only Monte-Carlo of the SIO filter (IMU + sonar updater) on the simulated tank: each run
 // draws its initial state and IMU biases from the prior, white IMU noise and bias random walks at
-// the ImuNoise densities, sonar scans at 5 Hz with 1 cm range noise. Returns the 6-dof pose NEES
-// ([theta_W, p_IinW] of the IMU block) averaged over runs, per scan.
+// the ImuNoise densities, sonar scans at 5 Hz with 1 cm range noise (no bearing noise). The filter
+// is told that sensor noise (as the IMU's): a NEES tests the estimator's consistency given the
+// true noise, not a mismatch between the configured and the simulated sensor. Everything else is
+// the caller's configuration (min_sigma_m, the floor for unmodelled errors, included). Returns
+// the 6-dof pose NEES ([theta_W, p_IinW] of the IMU block) averaged over runs, per scan.
 #include <cmath>
 #include <random>
 #include <vector>
@@ -20,15 +23,16 @@ struct SioNees {
   long rows = 0;          // and their rows: chi2_sum / rows is 1 for a consistent noise model
 };
 
-inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
+inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, int first_seed = 1000) {
   const Truth tr;
   const auto sc = tank_scene();
   const Vec3 g_W(0, 0, -9.81);
   const ImuNoise noise;
   const double rate = 200.0;
+  constexpr double kRangeSigma = 0.01;  // the simulated sonar's range noise [m]
   SioNees sum;  // per scan index
   for (int run = 0; run < runs; ++run) {
-    std::mt19937 rng(1000 + run);
+    std::mt19937 rng(first_seed + run);
     std::normal_distribution<double> nd(0.0, 1.0);
     auto g3 = [&](double s) -> Vec3 { return Vec3(nd(rng), nd(rng), nd(rng)) * s; };
     filter::FilterParams fp;
@@ -36,6 +40,8 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
     filter::Filter f(fp, noise);
     SonarUpdaterParams up = params.without_camera();
     up.estimate_extrinsic = false;  // T_ISo known here: the NEES is of the IMU pose alone
+    up.features.range_sigma_m = kRangeSigma;
+    up.features.bearing_sigma_rad = 0.0;
     SonarUpdater upd(sim_T_ISo(), up);
     // Initial state drawn from its prior; biases drawn from theirs.
     Eigen::Matrix<double, 15, 1> sig;
@@ -63,7 +69,7 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params) {
       f.feed_imu(s);
       if (k == 0) f.initialize(t_ns, x, P), upd.attach(f);
       if (k > 0 && k % 40 == 0) {
-        SonarScan sn = simulate_scan(sc, tr.T_WI(t) * sim_T_ISo(), &rng, 0.01);
+        SonarScan sn = simulate_scan(sc, tr.T_WI(t) * sim_T_ISo(), &rng, kRangeSigma);
         sn.t_ns = t_ns;
         const filter::UpdateResult u = upd.process(f, sn);
         if (u.applied) sum.chi2_sum += u.chi2, sum.rows += u.rows;
