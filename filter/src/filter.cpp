@@ -92,8 +92,7 @@ bool Filter::propagate_to(TimeNs t_ns) {
   if (t_ns == imu.t_ns) return true;
   if (t_ns < imu.t_ns) return false;
   std::vector<ImuSample> seg;
-  const TimeNs extra = static_cast<TimeNs>(params_.max_extrapolate_s * 1e9);
-  if (!buffer_.between(imu.t_ns, t_ns, &seg, extra)) return false;
+  if (!segment_from_state(t_ns, &seg)) return false;
   const PropagationResult r = propagate(imu.value, imu.fej, seg, gravity_W(), noise_, params_.use_fej);
   st.propagate_imu_covariance(r.Phi, r.Qd);
   imu.value = r.x;
@@ -111,10 +110,13 @@ bool Filter::predict_pose(TimeNs t_ns, Pose* T_WI) const {
     return true;
   }
   std::vector<ImuSample> seg;
-  const TimeNs extra = static_cast<TimeNs>(params_.max_extrapolate_s * 1e9);
-  if (!buffer_.between(imu.t_ns, t_ns, &seg, extra)) return false;
-  *T_WI = propagate(imu.value, imu.value, seg, gravity_W(), noise_, false).x.T_WI();
+  if (!segment_from_state(t_ns, &seg)) return false;
+  *T_WI = integrate(imu.value, seg, gravity_W()).T_WI();  // the mean only: no covariance here
   return true;
+}
+
+bool Filter::segment_from_state(TimeNs t_ns, std::vector<ImuSample>* seg) const {
+  return buffer_.between(state().imu().t_ns, t_ns, seg, static_cast<TimeNs>(params_.max_extrapolate_s * 1e9));
 }
 
 bool Filter::angular_velocity_at(TimeNs t_ns, Vec3* w_I) const {

@@ -115,4 +115,11 @@ PropagationResult propagate(const ImuState& x, const ImuState& x_fej,
   return res;
 }
 
+ImuState integrate(const ImuState& x, const std::vector<ImuSample>& samples, const Vec3& g_W) {
+  ImuState out = x;
+  for (std::size_t i = 0; i + 1 < samples.size(); ++i)
+    if (samples[i + 1].t_ns > samples[i].t_ns) out = integrate_rk4(out, samples[i], samples[i + 1], g_W);
+  return out;
+}
+
 }  // namespace viso::filter

@@ -1,6 +1,7 @@
 // Whole sequences through the files: read back with the foundation's reader, determinism, sonar
 // points on world/mesh.ply, projected world points on matching image colours.
 #include <catch2/catch.hpp>
+#include "../common/file_bytes.h"
 #include <opencv2/imgcodecs.hpp>
 #include <filesystem>
 #include <fstream>
@@ -38,11 +39,6 @@ const std::string& sequence_a() {
     return d;
   }());
   return seq.dir;
-}
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 // Body pose at t_ns, interpolated between the ground-truth rows.
@@ -113,12 +109,12 @@ TEST_CASE("the same seed gives identical files, another seed other noise", "[sim
     const fs::path rel = fs::relative(e.path(), sequence_a());
     INFO(rel.string());
     REQUIRE(fs::exists(fs::path(b) / rel));
-    CHECK(read_all(e.path()) == read_all(fs::path(b) / rel));
+    CHECK(viso_test::file_bytes(e.path()) == viso_test::file_bytes(fs::path(b) / rel));
     ++files;
   }
   CHECK(files > 100);
-  CHECK(read_all(fs::path(sequence_a()) / "mav0/imu0/data.csv") != read_all(fs::path(d) / "mav0/imu0/data.csv"));
-  CHECK(read_all(fs::path(sequence_a()) / "world/mesh.ply") == read_all(fs::path(d) / "world/mesh.ply"));
+  CHECK(viso_test::file_bytes(fs::path(sequence_a()) / "mav0/imu0/data.csv") != viso_test::file_bytes(fs::path(d) / "mav0/imu0/data.csv"));
+  CHECK(viso_test::file_bytes(fs::path(sequence_a()) / "world/mesh.ply") == viso_test::file_bytes(fs::path(d) / "world/mesh.ply"));
 }
 
 TEST_CASE("sonar points transformed with the true pose lie on world/mesh.ply within their noise", "[sim][sonar]") {

@@ -1,5 +1,6 @@
 // The .sonar reader against the real recording shared/data/ship_short.sonar and corrupted copies.
 #include <catch2/catch.hpp>
+#include "../common/file_bytes.h"
 
 #include <cmath>
 #include <fstream>
@@ -14,13 +15,6 @@ using namespace viso::sonar;
 namespace {
 
 const std::string kShip = std::string(VISO_SHARED_DATA) + "/ship_short.sonar";
-
-std::string file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream b;
-  b << in.rdbuf();
-  return b.str();
-}
 
 std::uint32_t u32_at(const std::string& s, std::size_t i) {
   const auto* b = reinterpret_cast<const unsigned char*>(s.data() + i);
@@ -98,7 +92,7 @@ TEST_CASE("load_sonar_recording matches core's SonarRecordingLoader", "[sonar][f
 }
 
 TEST_CASE("corrupted copies: reported with offsets, intact packets still read", "[sonar][file]") {
-  const std::string good = file_bytes(kShip);
+  const std::string good = viso_test::file_bytes(kShip);
   const auto offs = packet_offsets(good);
   REQUIRE(offs.size() == 12);
   REQUIRE(offs.back() + u32_at(good, offs.back() + 4) == good.size());

@@ -1,6 +1,7 @@
 // `viso eval` end to end on the real evo files: the printed table, report.md / report.json, the
 // plot data and, when /usr/bin/python3 has matplotlib, the PNGs.
 #include <catch2/catch.hpp>
+#include "../common/file_bytes.h"
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -22,13 +23,6 @@ fs::path temp_dir(const std::string& name) {
   const fs::path d = fs::path(VISO_BINARY_DIR) / "test_tmp" / name;
   fs::remove_all(d);
   return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 // Runs `viso eval ARGS...` through the registered subcommand; returns its exit code.
@@ -76,7 +70,7 @@ TEST_CASE("viso eval writes report.md, report.json and plot data; plots when mat
   CHECK(rc == (plots ? 0 : 3));  // without matplotlib: a clear failure, reports still written
   REQUIRE(fs::exists(out / "report.md"));
   REQUIRE(fs::exists(out / "report.json"));
-  const auto j = nlohmann::json::parse(slurp(out / "report.json"));
+  const auto j = nlohmann::json::parse(viso_test::file_bytes(out / "report.json"));
   const auto& seq = j.at("sequences").at(0);
   CHECK(seq.at("sequence") == "V102_groundtruth");
   REQUIRE(seq.at("methods").size() == 2);
@@ -90,7 +84,7 @@ TEST_CASE("viso eval writes report.md, report.json and plot data; plots when mat
   CHECK(rmse < 0.5);
   CHECK(seq.at("methods").at(1).at("ate").at("translation_m").at("rmse") == rmse);
   CHECK(seq.at("warnings").size() == 10);  // per estimate file: 4 repeated timestamps + a summary
-  const std::string md = slurp(out / "report.md");
+  const std::string md = viso_test::file_bytes(out / "report.md");
   CHECK_THAT(md, Contains("| A |") && Contains("| B |") && Contains("ATE trans. (m)"));
   CHECK(fs::exists(out / "plot_data" / "index.json"));
   if (plots) {
@@ -113,7 +107,7 @@ TEST_CASE("viso eval: missing python gives a clear message, reports still writte
   unsetenv("VISO_PYTHON");
   CHECK(rc == 3);
   CHECK(fs::exists(out / "report.json"));
-  CHECK_THAT(slurp(out / "report.md"), Contains("No plots: /nonexistent/python3 not found"));
+  CHECK_THAT(viso_test::file_bytes(out / "report.md"), Contains("No plots: /nonexistent/python3 not found"));
 }
 
 TEST_CASE("viso eval: bad input fails with exit code 1", "[eval][report][cli]") {

@@ -3,6 +3,7 @@
 // noise allows over 12 s; a broken frame convention, a wrong extrinsic or a diverging filter
 // breaks them by orders of magnitude.
 #include <catch2/catch.hpp>
+#include "../common/file_bytes.h"
 
 #include "../common/process_temp_dir.h"
 #include <filesystem>
@@ -49,11 +50,6 @@ viso::RunResult run_mode(const std::string& mode, bool build_map, const std::str
 }
 viso::RunResult run_mode(const std::string& mode) { return run_mode(mode, mode == "viso", mode); }
 
-std::string file_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
 }  // namespace
 
 TEST_CASE("VIO on a short simulated tank sequence tracks the ground truth", "[pipeline]") {
@@ -83,9 +79,9 @@ TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   // pose (the images' poses are predicted, not propagated into the filter).
   const viso::RunResult sio_map = run_mode("sio", true, "sio_map");
   REQUIRE(sio_map.map_metrics);
-  const std::string traj = file_text(process_dir() / "sio" / "trajectory.txt");
+  const std::string traj = viso_test::file_bytes(process_dir() / "sio" / "trajectory.txt");
   CHECK(traj.size() > 1000);
-  CHECK(traj == file_text(process_dir() / "sio_map" / "trajectory.txt"));
+  CHECK(traj == viso_test::file_bytes(process_dir() / "sio_map" / "trajectory.txt"));
   const viso::RunResult viso = run_mode("viso");
   REQUIRE(viso.accuracy);
   INFO("VISO: " << viso.accuracy->ate.trans.rmse << " m, " << viso.accuracy->ate.rot.rmse << " deg");

@@ -99,6 +99,9 @@ class Filter {
   long long zupt_count() const { return zupt_count_; }
 
  private:
+  // The IMU samples from the state's time to t_ns > it (ImuBuffer::between, extrapolating at
+  // most max_extrapolate_s); false if the buffer does not cover them.
+  bool segment_from_state(TimeNs t_ns, std::vector<ImuSample>* seg) const;
   void predict_output(const ImuSample& s);
   void try_zupt();
 

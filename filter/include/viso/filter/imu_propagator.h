@@ -42,4 +42,7 @@ PropagationResult propagate(const ImuState& x, const ImuState& x_fej,
                             const std::vector<ImuSample>& samples, const Vec3& g_W,
                             const ImuNoise& noise, bool use_fej);
 
+// The mean alone over the same sequence (no Phi, Qd): propagate(...).x, step for step.
+ImuState integrate(const ImuState& x, const std::vector<ImuSample>& samples, const Vec3& g_W);
+
 }  // namespace viso::filter
