@@ -58,6 +58,7 @@ frontend:  # stereo visual front-end
   fb_threshold_px: 0.5  # forward-backward check limit, px
   klt_max_error: 20  # KLT photometric limit, mean abs grey difference (0: off)
   stereo_fb_check: false  # forward-backward check of stereo matches too
+  stereo_fine_first: false  # continuing stereo matches searched at full resolution first (whole pyramid if that fails)
   stereo_epipolar_px: 1  # stereo epipolar distance limit, px
   stereo_min_depth_m: 0.1  # stereo depth accepted from, m
   stereo_max_depth_m: 40  # stereo depth accepted up to, m
@@ -110,6 +111,7 @@ sonar:  # sonar front-end and updater (paper III-C)
     bearing_sigma_rad: 0.004  # sonar bearing noise, 1 sigma [rad]
     max_curvature_per_m: 0  # largest surface curvature kept [1/m] (0: tangent planes only)
     curvature_min_f: 10  # F statistic of the quadric against the plane needed to keep the curvature
+    world_grid: false  # voxels aligned with the world frame at the predicted pose (false: the sonar frame)
   keyframes:  # sonar keyframes
     max_keyframes: 4  # sonar keyframes kept (K)
     min_translation_m: 0.3  # keyframe distance [m]

@@ -70,8 +70,13 @@ std::optional<Pose> SonarOdometry::process(const SonarScan& scan) {
   const SonarScan clean = preprocess_scan(scan, p_.preprocess);
   step_.preprocess_ms = ms_since(t0);
   step_.points = static_cast<int>(clean.points_So_m.size());
+  // Constant-velocity prior (in the sonar frame): T_0_pred = T_0_last * (T_prev^-1 T_last). It
+  // also places the voxels (SurfaceFeatureParams::world_grid) in the odometry frame 0.
+  const Pose T_0_pred = T_0_last_ * T_last_prev_;
+  const bool grid_0 = p_.features.world_grid && have_last_ && !keyframes_.empty();
   t0 = thread_cpu_ms();
-  std::vector<SurfaceFeature> feats = extract_surface_features(clean.points_So_m, p_.features);
+  std::vector<SurfaceFeature> feats =
+      extract_surface_features(clean.points_So_m, p_.features, grid_0 ? &T_0_pred : nullptr);
   step_.features_ms = ms_since(t0);
   step_.features = static_cast<int>(feats.size());
   ++frame_;
@@ -86,8 +91,6 @@ std::optional<Pose> SonarOdometry::process(const SonarScan& scan) {
     return T_0_last_;
   }
   const SonarKeyframe& kf = *keyframes_.newest();
-  // Constant-velocity prior (in the sonar frame): T_0_pred = T_0_last * (T_prev^-1 T_last).
-  const Pose T_0_pred = T_0_last_ * T_last_prev_;
   const Pose T_KI_prior = kf.T_WSo.inverse() * T_0_pred;
 
   t0 = thread_cpu_ms();

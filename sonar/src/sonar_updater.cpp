@@ -26,7 +26,14 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
   ++stats_.measurements;
   double t0 = thread_cpu_ms();
   const SonarScan clean = preprocess_scan(scan, p_.preprocess);
-  std::vector<SurfaceFeature> feats = extract_surface_features(clean.points_So_m, p_.features);
+  // Voxels in the world frame at the IMU-predicted pose of this ping (SurfaceFeatureParams::
+  // world_grid); the sonar frame if the IMU does not reach the ping yet.
+  Pose T_WI_pred;
+  Pose T_WSo_pred;
+  const bool grid_W = p_.features.world_grid && f.predict_pose(scan.t_ns, &T_WI_pred);
+  if (grid_W) T_WSo_pred = T_WI_pred * T_ISo();
+  std::vector<SurfaceFeature> feats =
+      extract_surface_features(clean.points_So_m, p_.features, grid_W ? &T_WSo_pred : nullptr);
   step_.features_ms = thread_cpu_ms() - t0;
   step_.points = static_cast<int>(clean.points_So_m.size());
   step_.features = static_cast<int>(feats.size());

@@ -66,10 +66,21 @@ Eigen::Matrix3d fit_curvature(const std::vector<Eigen::Vector3f>& pts, const std
 
 }  // namespace
 
-std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Vector3f>& pts,
-                                                     const SurfaceFeatureParams& prm) {
+std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Vector3f>& points_So,
+                                                     const SurfaceFeatureParams& prm, const Pose* T_GSo) {
   std::vector<SurfaceFeature> out;
-  if (pts.empty() || !(prm.voxel_m > 0.0)) return out;
+  if (points_So.empty() || !(prm.voxel_m > 0.0)) return out;
+  // Everything below runs in the grid frame G (the sonar frame when no T_GSo is given); o_G is
+  // the sonar's origin there.
+  std::vector<Eigen::Vector3f> moved;
+  if (T_GSo) {
+    const Eigen::Matrix3f R = T_GSo->R.cast<float>();
+    const Eigen::Vector3f t = T_GSo->p.cast<float>();
+    moved.reserve(points_So.size());
+    for (const Eigen::Vector3f& q : points_So) moved.push_back(R * q + t);
+  }
+  const std::vector<Eigen::Vector3f>& pts = T_GSo ? moved : points_So;
+  const Eigen::Vector3d o_G = T_GSo ? T_GSo->p : Eigen::Vector3d::Zero();
   const VoxelGrid grid(pts, prm.voxel_m);
   const auto& cells = grid.cells();
   const auto& order = grid.order();
@@ -133,10 +144,10 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     const Eigen::Vector3d& v1 = mom[ci].s1;
     const Eigen::Matrix3d& v2 = mom[ci].s2;
     const Eigen::Vector3d mean_v = v1 / n_voxel;
-    SurfaceFeature f;
+    SurfaceFeature f;  // in G until the end of this iteration
     f.p_So = o + mean_v;
     f.n_So = es.eigenvectors().col(0).normalized();
-    if (f.n_So.dot(f.p_So) > 0.0) f.n_So = -f.n_So;  // towards the sonar origin
+    if (f.n_So.dot(f.p_So - o_G) > 0.0) f.n_So = -f.n_So;  // towards the sonar origin
     f.planarity = planarity;
     if (prm.max_curvature_per_m > 0.0)
       f.curvature_So = fit_curvature(pts, order, cells, nb, n_nb, o + mean_nb, f.n_So, es.eigenvectors().col(1),
@@ -144,7 +155,14 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     // Where the voxel cuts the surface differs between scans, so the spread of its points is
     // part of the uncertainty of the mean (mostly tangential on a plane); the sensor noise
     // averages over the voxel's points.
-    const Eigen::Matrix3d spread = v2 / n_voxel - mean_v * mean_v.transpose();
+    Eigen::Matrix3d spread = v2 / n_voxel - mean_v * mean_v.transpose();
+    if (T_GSo) {  // back to the sonar frame
+      const Eigen::Matrix3d& R = T_GSo->R;
+      f.p_So = R.transpose() * (f.p_So - T_GSo->p);
+      f.n_So = R.transpose() * f.n_So;
+      f.curvature_So = R.transpose() * f.curvature_So * R;
+      spread = R.transpose() * spread * R;
+    }
     f.cov_So = spread + sonar_noise_covariance(f.p_So, prm.range_sigma_m, prm.bearing_sigma_rad) / n_voxel;
     f.num_voxel_points = n_voxel;
     f.num_neighborhood_points = count;

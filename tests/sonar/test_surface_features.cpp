@@ -243,3 +243,43 @@ TEST_CASE("scattered noise gives no features", "[sonar][features]") {
   CHECK(extract_surface_features(pts, SurfaceFeatureParams{}).size() < 5);
   CHECK(extract_surface_features({}, SurfaceFeatureParams{}).empty());
 }
+
+TEST_CASE("world-aligned voxels cut two scans of a curved surface at the same places", "[sonar][features]") {
+  // A pillar (radius 0.6 m) 4 m ahead, scanned twice with the sonar moved 0.12 m sideways. In
+  // sonar-frame voxels the second scan averages pieces of the arc shifted by the motion, whose
+  // means lie about kappa d^2 / 2 off the first scan's tangent planes (always inwards); with the
+  // voxels in the world frame (the true poses here) both scans average the same pieces.
+  Scene sc;
+  sc.cylinders.push_back({Eigen::Vector2d(4.0, 0.0), 0.6});
+  const Pose T_a = sonar_pose(Vec3(0.0, 0.0, 0.0), 0.0, 0.0);
+  const Pose T_b = sonar_pose(Vec3(0.0, 0.12, 0.0), 0.03, 0.0);
+  std::mt19937 rng(8);
+  const SonarScan a = simulate_scan(sc, T_a, &rng, 0.01), b = simulate_scan(sc, T_b, &rng, 0.01);
+  const SurfaceFeatureParams prm;
+  // Median |n_a . (p_b - p_a)| in the world over each b feature's nearest a feature (< 0.1 m).
+  auto median_offset = [&](bool world) {
+    const auto fa = extract_surface_features(a.points_So_m, prm, world ? &T_a : nullptr);
+    const auto fb = extract_surface_features(b.points_So_m, prm, world ? &T_b : nullptr);
+    std::vector<double> off;
+    for (const SurfaceFeature& q : fb) {
+      const Vec3 p_b = T_b * q.p_So;
+      double best = 0.1;
+      const SurfaceFeature* match = nullptr;
+      for (const SurfaceFeature& r : fa)
+        if ((T_a * r.p_So - p_b).norm() < best) best = (T_a * r.p_So - p_b).norm(), match = &r;
+      if (match) off.push_back(std::abs((T_a.R * match->n_So).dot(p_b - T_a * match->p_So)));
+    }
+    REQUIRE(off.size() > 10);
+    std::nth_element(off.begin(), off.begin() + off.size() / 2, off.end());
+    return off[off.size() / 2];
+  };
+  const double sonar_grid = median_offset(false), world_grid = median_offset(true);
+  INFO("median normal offset: sonar-frame voxels " << sonar_grid << " m, world voxels " << world_grid << " m");
+  CHECK(world_grid < 0.004);  // the noise of two voxel means (1 cm per point)
+  CHECK(world_grid < 0.5 * sonar_grid);
+  // The features come back in the sonar frame: normals unit, pointing at the sonar.
+  for (const SurfaceFeature& f : extract_surface_features(b.points_So_m, prm, &T_b)) {
+    CHECK(f.n_So.norm() == Approx(1.0).epsilon(1e-9));
+    CHECK(f.n_So.dot(f.p_So) < 0.0);
+  }
+}

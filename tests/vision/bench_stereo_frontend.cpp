@@ -86,28 +86,22 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
             << "x (CPU) real time at 20 Hz\n";
   CHECK(feats.mean() > 100);
   };
+  // Defaults twice, around the variant nearest to them: the speed of a shared machine drifts,
+  // and only interleaved figures compare.
   const StereoFrontendParams defaults;
   run("defaults", defaults);
-  StereoFrontendParams lean = defaults;  // no stereo forward-backward check, fewer features
-  lean.stereo_fb_check = false;
-  lean.max_features = 150;
-  run("lean (stereo_fb_check: false, max_features: 150)", lean);
-  StereoFrontendParams lean_detect = lean;
-  lean_detect.clahe_for_tracking = false;
-  lean_detect.redetect_ratio = 0.8;
-  run("lean, CLAHE for detection only (clahe_for_tracking: false, redetect_ratio: 0.8)", lean_detect);
-  StereoFrontendParams no_clahe = lean;
+  StereoFrontendParams fine = defaults;
+  fine.stereo_fine_first = true;
+  run("continuing stereo matches at full resolution first (stereo_fine_first: true)", fine);
+  run("defaults again", defaults);
+  StereoFrontendParams detect_only = defaults;
+  detect_only.clahe_for_tracking = false;
+  run("CLAHE for detection only (clahe_for_tracking: false)", detect_only);
+  StereoFrontendParams no_clahe = defaults;
   no_clahe.use_clahe = false;
-  run("lean without CLAHE", no_clahe);
+  run("without CLAHE (use_clahe: false)", no_clahe);
   StereoFrontendParams no_fb = defaults;
   no_fb.temporal_fb_check = false;
   run("no temporal forward-backward check (temporal_fb_check: false)", no_fb);
-  StereoFrontendParams few_iter = no_fb;
-  few_iter.klt_iterations = 8;
-  few_iter.klt_epsilon = 0.05;
-  run("no temporal FB, KLT 8 iterations, epsilon 0.05 px", few_iter);
-  StereoFrontendParams small_win = few_iter;
-  small_win.klt_window_px = 11;
-  run("no temporal FB, KLT 8 iterations, epsilon 0.05 px, 11 px window", small_win);
   cv::setNumThreads(threads_before);
 }

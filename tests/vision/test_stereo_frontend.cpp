@@ -39,6 +39,7 @@ TEST_CASE("front-end: stereo matches and temporal tracks follow the true geometr
   SECTION("no temporal forward-backward check: RANSAC alone keeps the tracks right") {
     params.temporal_fb_check = false;
   }
+  SECTION("continuing stereo matches at full resolution first (stereo_fine_first)") { params.stereo_fine_first = true; }
   StereoFrontend fe(params, sc.rig());
   const Pose T_C0C1 = sc.T_C0C1();
   std::map<std::uint64_t, Eigen::Vector2d> last_px;  // id -> cam0 pixel in the previous frame
@@ -172,6 +173,45 @@ TEST_CASE("front-end: RANSAC with the IMU rotation rejects an independently movi
 // 5 deg of yaw per frame moves the image ~40 px, beyond KLT's search range (window * 2^levels /
 // 2 = 26 px): tracks survive only when the rotation prior seeds them, and only with the right
 // convention (R_C(k-1)C(k)); its transpose doubles the error instead.
+TEST_CASE("front-end: continuing stereo matches at full resolution find the same matches", "[vision]") {
+  // Continuing stereo matches searched at full resolution first (stereo_fine_first) must agree
+  // with the whole-pyramid search: the same tracks and stereo matches, at the same pixels (both
+  // converge to the same minimum of the same window).
+  const auto& sc = scene();
+  StereoFrontendParams fine_p, whole_p;
+  fine_p.stereo_fine_first = true;
+  whole_p.stereo_fine_first = false;
+  StereoFrontend fine(fine_p, sc.rig()), whole(whole_p, sc.rig());
+  int common = 0, stereo_fine = 0, stereo_whole = 0, tracked_fine = 0, tracked_whole = 0;
+  double max_d = 0.0, max_d_right = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    const StereoFrame f = sc.render(test::SyntheticStereo::T_WC0(k), k * kDt, 2.0);
+    const Eigen::Matrix3d R = k ? rotation_prior(k) : Eigen::Matrix3d::Identity();
+    const FrameTracks a = fine.process(f, R), b = whole.process(f, R);
+    tracked_fine += a.num_tracked;
+    tracked_whole += b.num_tracked;
+    std::map<std::uint64_t, const FeatureObservation*> by_id;
+    for (const auto& o : b.observations) by_id[o.id] = &o;
+    for (const auto& o : a.observations) {
+      stereo_fine += o.has_right;
+      auto it = by_id.find(o.id);
+      if (it == by_id.end()) continue;
+      ++common;
+      max_d = std::max(max_d, static_cast<double>((o.px_left - it->second->px_left).norm()));
+      if (o.has_right && it->second->has_right)
+        max_d_right = std::max(max_d_right, (o.xy_right - it->second->xy_right).norm() * sc.cam1().fu);
+    }
+    for (const auto& o : b.observations) stereo_whole += o.has_right;
+  }
+  INFO("tracked " << tracked_fine << " / " << tracked_whole << ", stereo " << stereo_fine << " / "
+                  << stereo_whole << ", common " << common << ", max shift " << max_d << " px, right "
+                  << max_d_right << " px");
+  CHECK(std::abs(tracked_fine - tracked_whole) <= 0.01 * tracked_whole);
+  CHECK(std::abs(stereo_fine - stereo_whole) <= 0.01 * stereo_whole);
+  CHECK(max_d < 0.05);
+  CHECK(max_d_right < 0.05);
+}
+
 TEST_CASE("front-end: the IMU rotation prior carries tracks through fast turns", "[vision]") {
   const auto& sc = scene();
   auto pose = [](int k) {

@@ -26,9 +26,16 @@ struct BenchArgs {
   double duration_s = 60.0;
   std::vector<std::string> modes = {"vio", "viso", "sio"};
   int threads = 1;
+  std::vector<std::string> configs;  // each one's runs interleaved with the others'
+  int repeat = 1;
 };
 
 int run_bench(const BenchArgs& a) {
+  // Configs are loaded (and refused) before anything runs. With several, or with --repeat, the
+  // runs alternate A B A B: this machine's speed drifts, and only interleaved figures compare.
+  std::vector<std::pair<std::string, SystemConfig>> configs;
+  for (const auto& c : a.configs) configs.emplace_back(fs::path(c).stem().string(), load_system_config(c));
+  if (configs.empty()) configs.emplace_back("", SystemConfig{});
   cv::setNumThreads(a.threads);
   std::string seq = a.seq;
   if (seq.empty()) {
@@ -46,16 +53,32 @@ int run_bench(const BenchArgs& a) {
                 s.seconds_total / a.duration_s);
   }
   std::printf("pipeline on %s, OpenCV threads %d\n", seq.c_str(), a.threads);
-  for (const auto& mode : a.modes) {
+  struct Job {
+    std::string mode;
+    int rep;
+    std::size_t cfg;
+  };
+  std::vector<Job> jobs;  // per mode: rep 1 of every config, then rep 2, ... (A B A B)
+  for (const auto& mode : a.modes)
+    for (int rep = 0; rep < a.repeat; ++rep)
+      for (std::size_t c = 0; c < configs.size(); ++c) jobs.push_back({mode, rep, c});
+  for (const Job& job : jobs) {
+    const std::string& mode = job.mode;
+    const int rep = job.rep;
+    const auto& [cfg_name, cfg] = configs[job.cfg];
     RunOptions o;
     o.sequence = seq;
-    o.out_dir = (fs::path(a.out) / mode).string();
+    o.config = cfg;
+    std::string label = mode;
+    if (!cfg_name.empty()) label += " [" + cfg_name + "]";
+    if (a.repeat > 1) label += " (" + std::to_string(rep + 1) + "/" + std::to_string(a.repeat) + ")";
+    o.out_dir = (fs::path(a.out) / (cfg_name.empty() ? mode : mode + "_" + cfg_name)).string();
     o.config.run.mode = mode;
     o.config.run.build_map = mode != "vio";
     o.config.run.decode_ahead_frames = 0;  // one core: the images are decoded in line
     o.plots = false;
     const RunResult r = run_sequence(o);
-    std::printf("%s: %.1f s of data in %.2f s = %.1fx real time, peak memory %.0f MiB\n", mode.c_str(), r.sequence_s,
+    std::printf("%s: %.1f s of data in %.2f s = %.1fx real time, peak memory %.0f MiB\n", label.c_str(), r.sequence_s,
                 r.wall_s, r.realtime_factor, r.peak_rss_mib);
     for (const auto& t : r.timings)
       if (t.stats.count())
@@ -98,6 +121,12 @@ void register_bench(CLI::App& app, ExitCode& rc) {
       ->delimiter(',')
       ->check(CLI::IsMember({"viso", "vio", "sio"}));
   cmd->add_option("--threads", a->threads, "OpenCV threads (1 = the one-core figure)")->capture_default_str();
+  cmd->add_option("--config", a->configs,
+                  "YAML config over the defaults; repeat it to compare configs (runs interleaved); the bench sets "
+                  "mode, build_map (off for vio) and decode-ahead (in line) itself");
+  cmd->add_option("--repeat", a->repeat, "runs per mode and config, alternating")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   cmd->callback([&rc, a]() {
     try {
       rc.value = run_bench(*a);

@@ -32,6 +32,11 @@ bool inside(const CameraIntrinsics& cam, const cv::Point2f& px, double border) {
 Eigen::Vector2d undistort(const CameraIntrinsics& cam, const cv::Point2f& px) {
   return cam.undistort(Eigen::Vector2d(px.x, px.y));
 }
+// KLT's mean absolute difference between the two matched windows (grey levels) within the limit
+// (0: no limit): a match that converged onto different content has a large one.
+bool photometric_match(double max_error, float err) {
+  return max_error <= 0 || (std::isfinite(err) && err <= max_error);
+}
 float dist2(const cv::Point2f& a, const cv::Point2f& b) {
   const cv::Point2f d = a - b;
   return d.x * d.x + d.y * d.y;
@@ -39,12 +44,29 @@ float dist2(const cv::Point2f& a, const cv::Point2f& b) {
 
 }  // namespace
 
+void StereoFrontend::track_subset(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b,
+                                  const std::vector<int>& idx, int levels, const std::vector<cv::Point2f>& from,
+                                  std::vector<cv::Point2f>* to, std::vector<std::uint8_t>* status,
+                                  std::vector<float>* err) {
+  if (idx.empty()) return;
+  sub_from_.clear();
+  sub_to_.clear();
+  for (int i : idx) {
+    sub_from_.push_back(from[i]);
+    sub_to_.push_back((*to)[i]);
+  }
+  cv::calcOpticalFlowPyrLK(a, b, sub_from_, sub_to_, sub_status_, sub_err_, win_, levels, criteria_,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  for (size_t k = 0; k < idx.size(); ++k) {
+    (*to)[idx[k]] = sub_to_[k];
+    (*status)[idx[k]] = sub_status_[k];
+    if (err) (*err)[idx[k]] = sub_err_[k];
+  }
+}
+
 void StereoFrontend::photometric_ok(std::vector<std::uint8_t>* ok) const {
-  // err_ holds, per point, KLT's mean absolute difference between the two matched windows
-  // (grey levels): a match that converged onto different content has a large one.
   ok->resize(err_.size());
-  for (size_t i = 0; i < err_.size(); ++i)
-    (*ok)[i] = p_.klt_max_error <= 0 || (std::isfinite(err_[i]) && err_[i] <= p_.klt_max_error);
+  for (size_t i = 0; i < err_.size(); ++i) (*ok)[i] = photometric_match(p_.klt_max_error, err_[i]);
 }
 
 void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out) {
@@ -77,9 +99,16 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   // outlier checks of temporal tracks.
   if (p_.temporal_fb_check) {
     pts_c_.resize(n);
-    for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (pts_a_[i] - pred_[i]);
-    cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
-                             p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
+    status_back_.assign(n, 0);
+    full_idx_.clear();  // the points tracked forward; a lost one has nothing to check
+    for (size_t i = 0; i < n; ++i) {
+      pts_c_[i] = pts_b_[i] + (pts_a_[i] - pred_[i]);
+      if (status_[i]) full_idx_.push_back(static_cast<int>(i));
+    }
+    // On the whole pyramid even where the seed lies close: at full resolution alone both searches
+    // stay local, and on featureless noise (a blacked-out camera) the round trip then returns to
+    // its start and passes (60 s tank_blackout VIO: 0.107 % of distance -> 0.21-0.28 %).
+    track_subset(cur_pyr_, prev_pyr_, full_idx_, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr);
   } else {
     status_back_.assign(n, 1);
     pts_c_ = pts_a_;
@@ -183,9 +212,11 @@ void StereoFrontend::match_stereo() {
   // Seeds: the moved previous match, else the point at a guessed depth projected into cam1
   // (the calibrated extrinsic, so a non-rectified rig is seeded right too).
   pts_b_.resize(n);
+  continuing_.assign(n, 0);
   for (size_t i = 0; i < n; ++i) {
     cv::Point2f seed = cur_.px_right[i];
-    if (!cur_.has_right[i] || !inside(cam1, seed, 0.0)) {
+    continuing_[i] = cur_.has_right[i] && inside(cam1, seed, 0.0);
+    if (!continuing_[i]) {
       const double d = std::isfinite(cur_.depth_m[i]) ? cur_.depth_m[i] : d_guess;
       Eigen::Vector2d px1;
       seed = cur_.px[i];
@@ -195,30 +226,49 @@ void StereoFrontend::match_stereo() {
     pts_b_[i] = seed;
   }
   pred_ = pts_b_;
-  cv::calcOpticalFlowPyrLK(cur_pyr_, right_pyr_, cur_.px, pts_b_, status_, err_, win_, p_.klt_levels,
-                           criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
-  photometric_ok(&photo_ok_);
-  if (p_.stereo_fb_check) {
-    pts_c_.resize(n);  // seeded by the reversed seed offset (see track_temporal)
-    for (size_t i = 0; i < n; ++i) pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
-    cv::calcOpticalFlowPyrLK(right_pyr_, cur_pyr_, pts_b_, pts_c_, status_back_, err_, win_,
-                             p_.klt_levels, criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
-  }
+  status_.assign(n, 0);
+  err_.assign(n, std::numeric_limits<float>::infinity());
   const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
-  for (size_t i = 0; i < n; ++i) {
+  // Accepts the match of point i (pts_b_[i], status_[i], err_[i]) if it passes the checks.
+  auto accept = [&](size_t i) {
     cur_.has_right[i] = 0;
     cur_.depth_m[i] = kNaN;
-    if (!status_[i] || !photo_ok_[i] || !inside(cam1, pts_b_[i], p_.border_px * 0.5)) continue;
-    if (p_.stereo_fb_check && (!status_back_[i] || dist2(pts_c_[i], cur_.px[i]) > fb2)) continue;
+    if (!status_[i] || !photometric_match(p_.klt_max_error, err_[i]) || !inside(cam1, pts_b_[i], p_.border_px * 0.5))
+      return false;
+    if (p_.stereo_fb_check) {  // seeded by the reversed seed offset (see track_temporal)
+      pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
+      const std::vector<int> one{static_cast<int>(i)};
+      track_subset(right_pyr_, cur_pyr_, one, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr);
+      if (!status_back_[i] || dist2(pts_c_[i], cur_.px[i]) > fb2) return false;
+    }
     const Eigen::Vector2d xy1 = undistort(cam1, pts_b_[i]);
-    if (rig_.epipolar_error_px(cur_.xy[i], xy1) > p_.stereo_epipolar_px) continue;
+    if (rig_.epipolar_error_px(cur_.xy[i], xy1) > p_.stereo_epipolar_px) return false;
     const double d = rig_.stereo_depth(cur_.xy[i], xy1);
-    if (!(d >= p_.stereo_min_depth_m && d <= p_.stereo_max_depth_m)) continue;
+    if (!(d >= p_.stereo_min_depth_m && d <= p_.stereo_max_depth_m)) return false;
     cur_.has_right[i] = 1;
     cur_.px_right[i] = pts_b_[i];
     cur_.xy_right[i] = xy1;
     cur_.depth_m[i] = d;
+    return true;
+  };
+  if (p_.stereo_fb_check) {
+    pts_c_.resize(n);
+    status_back_.assign(n, 0);
   }
+  // Continuing stereo tracks (seeded by their previous match) first at full resolution only;
+  // those that fail there, and the new ones, on the whole pyramid from their original seed.
+  fine_idx_.clear();
+  full_idx_.clear();
+  for (size_t i = 0; i < n; ++i)
+    (p_.stereo_fine_first && continuing_[i] ? fine_idx_ : full_idx_).push_back(static_cast<int>(i));
+  track_subset(cur_pyr_, right_pyr_, fine_idx_, 0, cur_.px, &pts_b_, &status_, &err_);
+  for (int i : fine_idx_) {
+    if (accept(static_cast<size_t>(i))) continue;
+    pts_b_[i] = pred_[i];
+    full_idx_.push_back(i);
+  }
+  track_subset(cur_pyr_, right_pyr_, full_idx_, p_.klt_levels, cur_.px, &pts_b_, &status_, &err_);
+  for (int i : full_idx_) accept(static_cast<size_t>(i));
 }
 
 }  // namespace viso::vision

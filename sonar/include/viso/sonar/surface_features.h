@@ -30,6 +30,17 @@ struct SurfaceFeatureParams {
   // 3.8 with 99 % probability on a plane with independent noise; the default asks for more,
   // as the sonar's errors are not independent).
   double curvature_min_f = 10.0;
+  // Voxels aligned with the world frame at the scan's predicted pose instead of the sonar frame
+  // (the updater passes the pose). In the sonar frame the voxel boundaries move with the vehicle,
+  // so a scan and its keyframe average different pieces of the same surface; on a curved one
+  // (a pillar, a boulder, a hull's bilge) those means lie off each other's tangent planes by
+  // about kappa d^2 / 2 for a shift d, the same sign for every feature on it. World-aligned
+  // voxels cut every scan's points at the same places, up to the error of the pose prediction.
+  // Off by default: it makes the SIO more consistent (Monte-Carlo NEES inside the band, seeds
+  // 1000-1019: position 79 -> 82 %, orientation 81 -> 100 %) but VISO less accurate on 4 of 5
+  // simulated 60 s sequences (tank_normal 0.037 -> 0.055 %, tank_dark 0.196 -> 0.258 %, lake
+  // 0.084 -> 0.122 %), for a reason not yet understood.
+  bool world_grid = false;
 
   template <class V>
   void visit(V& v) {
@@ -41,6 +52,7 @@ struct SurfaceFeatureParams {
     v("bearing_sigma_rad", bearing_sigma_rad, "sonar bearing noise, 1 sigma [rad]");
     v("max_curvature_per_m", max_curvature_per_m, "largest surface curvature kept [1/m] (0: tangent planes only)");
     v("curvature_min_f", curvature_min_f, "F statistic of the quadric against the plane needed to keep the curvature");
+    v("world_grid", world_grid, "voxels aligned with the world frame at the predicted pose (false: the sonar frame)");
   }
 };
 
@@ -61,8 +73,12 @@ struct SurfaceFeature {
 Eigen::Matrix3d sonar_noise_covariance(const Eigen::Vector3d& p_So, double range_sigma_m,
                                        double bearing_sigma_rad);
 
-// Surface features of a (preprocessed) scan.
+// Surface features of a (preprocessed) scan, voxelised in the sonar frame, or in the frame G when
+// T_GSo is given (the points are moved to G for the voxels and the moments; the features come
+// back in the sonar frame). params.world_grid is for the caller: this function uses T_GSo when
+// given, whatever the flag.
 std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Vector3f>& points_So_m,
-                                                     const SurfaceFeatureParams& params);
+                                                     const SurfaceFeatureParams& params,
+                                                     const Pose* T_GSo = nullptr);
 
 }  // namespace viso::sonar

@@ -36,6 +36,14 @@ struct StereoFrontendParams {
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
   double klt_max_error = 20.0;   // mean absolute grey difference of the matched windows (0: off)
   bool stereo_fb_check = false;  // also check left->right matches forward-backward
+  // true: the stereo match of a track that had one in the previous frame (seeded by it, moved
+  // like the left pixel; the disparity changes by a fraction of a pixel per frame) runs at full
+  // resolution first, without the coarse levels, and on the whole pyramid from the usual seed only
+  // if that match fails the checks below. It halves the stereo stage (about 0.5 ms per frame) but
+  // keeps each track's stereo error from frame to frame, which the MSCKF takes as independent:
+  // in the dark it costs accuracy (60 s VISO tank_dark 0.196 -> 0.212 %, seed 2 0.184 -> 0.223 %;
+  // VIO seed 2 0.455 -> 0.492 %), so it is off by default.
+  bool stereo_fine_first = false;
 
   // Stereo matching (cam0 -> cam1) checked against the calibrated extrinsic.
   double stereo_epipolar_px = 1.0;  // distance to the epipolar line in cam1, px
@@ -77,6 +85,8 @@ struct StereoFrontendParams {
     v("fb_threshold_px", fb_threshold_px, "forward-backward check limit, px");
     v("klt_max_error", klt_max_error, "KLT photometric limit, mean abs grey difference (0: off)");
     v("stereo_fb_check", stereo_fb_check, "forward-backward check of stereo matches too");
+    v("stereo_fine_first", stereo_fine_first,
+      "continuing stereo matches searched at full resolution first (whole pyramid if that fails)");
     v("stereo_epipolar_px", stereo_epipolar_px, "stereo epipolar distance limit, px");
     v("stereo_min_depth_m", stereo_min_depth_m, "stereo depth accepted from, m");
     v("stereo_max_depth_m", stereo_max_depth_m, "stereo depth accepted up to, m");

@@ -88,6 +88,11 @@ class StereoFrontend {
   int prune_and_detect();  // returns the number of new features
   void match_stereo();
   void photometric_ok(std::vector<std::uint8_t>* ok) const;  // from err_ of the last KLT
+  // Pyramidal KLT of the points idx (from[i] in pyramid a, seeded at to[i] in pyramid b) on the
+  // levels 0..levels; writes to[i], status[i] and err[i] of those points only.
+  void track_subset(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b, const std::vector<int>& idx,
+                    int levels, const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to,
+                    std::vector<std::uint8_t>* status, std::vector<float>* err);
   double median_depth();
 
   StereoFrontendParams p_;
@@ -112,6 +117,12 @@ class StereoFrontend {
   std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, pred_, new_pts_;
   std::vector<std::uint8_t> status_, status_back_, photo_ok_, mask_;
   std::vector<float> err_;
+  // KLT on a subset of the points (track_subset): indices, gathered points, results.
+  std::vector<int> fine_idx_, full_idx_;
+  std::vector<std::uint8_t> continuing_;  // stereo: seeded by the previous frame's match
+  std::vector<cv::Point2f> sub_from_, sub_to_;
+  std::vector<std::uint8_t> sub_status_;
+  std::vector<float> sub_err_;
   std::vector<int> order_, src_index_;
   std::vector<Eigen::Vector2d> xy_prev_, xy_cur_;
   std::vector<double> depths_;
