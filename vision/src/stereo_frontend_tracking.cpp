@@ -229,18 +229,25 @@ void StereoFrontend::match_stereo() {
   status_.assign(n, 0);
   err_.assign(n, std::numeric_limits<float>::infinity());
   const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
-  // Accepts the match of point i (pts_b_[i], status_[i], err_[i]) if it passes the checks.
+  if (p_.stereo_fb_check) {
+    pts_c_.resize(n);
+    status_back_.assign(n, 0);
+  }
+  // KLT of the points idx on the levels 0..levels from their seeds in pts_b_, and their
+  // backward check when enabled (seeded by the reversed seed offset, see track_temporal).
+  auto match = [&](const std::vector<int>& idx, int levels) {
+    track_subset(cur_pyr_, right_pyr_, idx, levels, cur_.px, &pts_b_, &status_, &err_);
+    if (!p_.stereo_fb_check) return;
+    for (int i : idx) pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
+    track_subset(right_pyr_, cur_pyr_, idx, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr);
+  };
+  // Accepts the match of point i if it passes the checks.
   auto accept = [&](size_t i) {
     cur_.has_right[i] = 0;
     cur_.depth_m[i] = kNaN;
     if (!status_[i] || !photometric_match(p_.klt_max_error, err_[i]) || !inside(cam1, pts_b_[i], p_.border_px * 0.5))
       return false;
-    if (p_.stereo_fb_check) {  // seeded by the reversed seed offset (see track_temporal)
-      pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
-      const std::vector<int> one{static_cast<int>(i)};
-      track_subset(right_pyr_, cur_pyr_, one, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr);
-      if (!status_back_[i] || dist2(pts_c_[i], cur_.px[i]) > fb2) return false;
-    }
+    if (p_.stereo_fb_check && (!status_back_[i] || dist2(pts_c_[i], cur_.px[i]) > fb2)) return false;
     const Eigen::Vector2d xy1 = undistort(cam1, pts_b_[i]);
     if (rig_.epipolar_error_px(cur_.xy[i], xy1) > p_.stereo_epipolar_px) return false;
     const double d = rig_.stereo_depth(cur_.xy[i], xy1);
@@ -251,23 +258,20 @@ void StereoFrontend::match_stereo() {
     cur_.depth_m[i] = d;
     return true;
   };
-  if (p_.stereo_fb_check) {
-    pts_c_.resize(n);
-    status_back_.assign(n, 0);
-  }
-  // Continuing stereo tracks (seeded by their previous match) first at full resolution only;
-  // those that fail there, and the new ones, on the whole pyramid from their original seed.
+  // stereo_fine_first: continuing stereo tracks (seeded by their previous match) at full
+  // resolution first; those that fail there, and the new ones, on the whole pyramid from their
+  // original seed.
   fine_idx_.clear();
   full_idx_.clear();
   for (size_t i = 0; i < n; ++i)
     (p_.stereo_fine_first && continuing_[i] ? fine_idx_ : full_idx_).push_back(static_cast<int>(i));
-  track_subset(cur_pyr_, right_pyr_, fine_idx_, 0, cur_.px, &pts_b_, &status_, &err_);
+  match(fine_idx_, 0);
   for (int i : fine_idx_) {
     if (accept(static_cast<size_t>(i))) continue;
     pts_b_[i] = pred_[i];
     full_idx_.push_back(i);
   }
-  track_subset(cur_pyr_, right_pyr_, full_idx_, p_.klt_levels, cur_.px, &pts_b_, &status_, &err_);
+  match(full_idx_, p_.klt_levels);
   for (int i : full_idx_) accept(static_cast<size_t>(i));
 }
 
