@@ -116,12 +116,12 @@ bool Filter::predict_pose(TimeNs t_ns, Pose* T_WI) const {
 }
 
 bool Filter::segment_from_state(TimeNs t_ns, std::vector<ImuSample>* seg) const {
-  return buffer_.between(state().imu().t_ns, t_ns, seg, static_cast<TimeNs>(params_.max_extrapolate_s * 1e9));
+  return buffer_.between(state().imu().t_ns, t_ns, seg, max_extrapolate_ns());
 }
 
 bool Filter::angular_velocity_at(TimeNs t_ns, Vec3* w_I) const {
   ImuSample s;
-  if (!buffer_.interpolate(t_ns, &s, static_cast<TimeNs>(params_.max_extrapolate_s * 1e9))) return false;
+  if (!buffer_.interpolate(t_ns, &s, max_extrapolate_ns())) return false;
   *w_I = s.gyro_radps - state().imu().value.b_g;
   return true;
 }

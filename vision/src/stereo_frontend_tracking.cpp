@@ -64,11 +64,6 @@ void StereoFrontend::track_subset(const std::vector<cv::Mat>& a, const std::vect
   }
 }
 
-void StereoFrontend::photometric_ok(std::vector<std::uint8_t>* ok) const {
-  ok->resize(err_.size());
-  for (size_t i = 0; i < err_.size(); ++i) (*ok)[i] = photometric_match(p_.klt_max_error, err_[i]);
-}
-
 void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out) {
   timings_.temporal_ms = timings_.ransac_ms = 0;
   if (!have_prev_ || prev_.size() == 0) return;
@@ -91,7 +86,6 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   pred_ = pts_b_;
   cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, pts_a_, pts_b_, status_, err_, win_, p_.klt_levels,
                            criteria_, cv::OPTFLOW_USE_INITIAL_FLOW);
-  photometric_ok(&photo_ok_);  // from the forward pass's err_, before the backward pass
   // Forward-backward: track the result back to k-1 and require it to land where it started.
   // The backward search is seeded by the reversed prediction, not by the answer (which would
   // let it settle on the start point however wrong the forward match was).
@@ -119,7 +113,8 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   xy_cur_.clear();
   for (size_t i = 0; i < n; ++i) {
     if (!status_[i] || !inside(cam, pts_b_[i], p_.border_px * 0.5)) continue;  // lost
-    if (!status_back_[i] || !photo_ok_[i] || dist2(pts_c_[i], pts_a_[i]) > fb2) {
+    // err_ is the forward pass's: the backward pass does not write it.
+    if (!status_back_[i] || !photometric_match(p_.klt_max_error, err_[i]) || dist2(pts_c_[i], pts_a_[i]) > fb2) {
       ++out->num_rejected;
       continue;
     }
@@ -211,12 +206,17 @@ void StereoFrontend::match_stereo() {
   const double d_guess = median_depth();
   // Seeds: the moved previous match, else the point at a guessed depth projected into cam1
   // (the calibrated extrinsic, so a non-rectified rig is seeded right too).
+  // stereo_fine_first: continuing stereo tracks (seeded by their previous match) at full
+  // resolution first; those that fail there, and the new ones, on the whole pyramid from their
+  // original seed.
   pts_b_.resize(n);
-  continuing_.assign(n, 0);
+  fine_idx_.clear();
+  full_idx_.clear();
   for (size_t i = 0; i < n; ++i) {
     cv::Point2f seed = cur_.px_right[i];
-    continuing_[i] = cur_.has_right[i] && inside(cam1, seed, 0.0);
-    if (!continuing_[i]) {
+    const bool continuing = cur_.has_right[i] && inside(cam1, seed, 0.0);
+    (p_.stereo_fine_first && continuing ? fine_idx_ : full_idx_).push_back(static_cast<int>(i));
+    if (!continuing) {
       const double d = std::isfinite(cur_.depth_m[i]) ? cur_.depth_m[i] : d_guess;
       Eigen::Vector2d px1;
       seed = cur_.px[i];
@@ -258,13 +258,6 @@ void StereoFrontend::match_stereo() {
     cur_.depth_m[i] = d;
     return true;
   };
-  // stereo_fine_first: continuing stereo tracks (seeded by their previous match) at full
-  // resolution first; those that fail there, and the new ones, on the whole pyramid from their
-  // original seed.
-  fine_idx_.clear();
-  full_idx_.clear();
-  for (size_t i = 0; i < n; ++i)
-    (p_.stereo_fine_first && continuing_[i] ? fine_idx_ : full_idx_).push_back(static_cast<int>(i));
   match(fine_idx_, 0);
   for (int i : fine_idx_) {
     if (accept(static_cast<size_t>(i))) continue;

@@ -102,6 +102,7 @@ class Filter {
   // The IMU samples from the state's time to t_ns > it (ImuBuffer::between, extrapolating at
   // most max_extrapolate_s); false if the buffer does not cover them.
   bool segment_from_state(TimeNs t_ns, std::vector<ImuSample>* seg) const;
+  TimeNs max_extrapolate_ns() const { return static_cast<TimeNs>(params_.max_extrapolate_s * 1e9); }
   void predict_output(const ImuSample& s);
   void try_zupt();
 

@@ -87,7 +87,6 @@ class StereoFrontend {
   void track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out);
   int prune_and_detect();  // returns the number of new features
   void match_stereo();
-  void photometric_ok(std::vector<std::uint8_t>* ok) const;  // from err_ of the last KLT
   // Pyramidal KLT of the points idx (from[i] in pyramid a, seeded at to[i] in pyramid b) on the
   // levels 0..levels; writes to[i], status[i] and err[i] of those points only.
   void track_subset(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b, const std::vector<int>& idx,
@@ -115,11 +114,11 @@ class StereoFrontend {
   Tracks prev_, cur_;
   // Scratch buffers reused every frame.
   std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, pred_, new_pts_;
-  std::vector<std::uint8_t> status_, status_back_, photo_ok_, mask_;
+  std::vector<std::uint8_t> status_, status_back_, mask_;
   std::vector<float> err_;
-  // KLT on a subset of the points (track_subset): indices, gathered points, results.
+  // KLT on subsets of the points (track_subset): the points tracked forward (temporal backward
+  // check) or the stereo search groups, the gathered points, their results.
   std::vector<int> fine_idx_, full_idx_;
-  std::vector<std::uint8_t> continuing_;  // stereo: seeded by the previous frame's match
   std::vector<cv::Point2f> sub_from_, sub_to_;
   std::vector<std::uint8_t> sub_status_;
   std::vector<float> sub_err_;
