@@ -50,7 +50,7 @@ frontend:  # stereo visual front-end
   fast_threshold_min: 7  # FAST threshold retried in empty cells
   border_px: 8  # no features closer than this to the border, px
   redetect_ratio: 0.8  # detect new corners when tracks < ratio * max_features
-  klt_window_px: 13  # KLT window side, px
+  klt_window_px: 11  # KLT window side, px
   klt_levels: 2  # KLT pyramid levels above full resolution
   klt_iterations: 15  # KLT iterations per level
   klt_epsilon: 0.03  # KLT convergence step, px
@@ -138,7 +138,8 @@ sonar:  # sonar front-end and updater (paper III-C)
   extrinsic_sigma_rad: 0.005  # prior sigma of the T_ISo rotation [rad]
   extrinsic_sigma_m: 0.01  # prior sigma of the T_ISo translation [m]
   chi2_probability: 0.95  # per-correspondence chi-square gate
-  min_sigma_m: 0.01  # floor of the measurement sigma [m]
+  min_sigma_m: 0.015  # floor of the measurement sigma [m]
+  min_sigma_sio_m: 0.01  # the same in SIO mode (no camera) [m]
   sagitta_noise: false  # point-to-plane: count the surface's sagitta between matched points as noise
   max_correspondences: 120  # residuals per keyframe at most
   anchor_noise: true  # add each scan's feature registration error to its clone (shared by all its pairs)

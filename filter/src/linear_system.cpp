@@ -2,8 +2,10 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
+#include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace viso::filter {
 
@@ -100,26 +102,47 @@ LinearSystem NormalAccumulator::compressed(double rel_tol) const {
     ls.r.resize(0);
     return ls;
   }
-  const Eigen::MatrixXd A = A_.selfadjointView<Eigen::Lower>();
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
-  const Eigen::VectorXd D = ldlt.vectorD();
-  const double dmax = D.cwiseAbs().maxCoeff();
-  // L^T P: apply the permutation to the columns of L^T.
-  Eigen::MatrixXd Pm = Eigen::MatrixXd::Identity(n, n);
-  Pm = ldlt.transpositionsP() * Pm;  // the permutation P as a matrix
-  const Eigen::MatrixXd LtP = Eigen::MatrixXd(ldlt.matrixU()) * Pm;  // L^T P
-  Eigen::VectorXd y = ldlt.transpositionsP() * b_;
-  ldlt.matrixL().solveInPlace(y);
-  int m = 0;
-  for (int i = 0; i < n; ++i) m += D(i) > rel_tol * dmax;
-  ls.H.resize(m, n);
+  // Pivoted Cholesky that stops at the first pivot below rel_tol * the largest diagonal, A = G^T G
+  // + S with G (m x n) and S the Schur complement left over. S is the information of the
+  // directions the rows barely observe; it is positive semi-definite, so leaving it out can only
+  // make the update more cautious, and its entries are at most the stopping pivot (|S_ij| <=
+  // sqrt(S_ii S_jj)). (Dropping small pivots from the middle of a full LDLT instead is not safe:
+  // once the remainder is at rounding level its L entries are unbounded, and on a simulated VIO
+  // run the kept rows reproduced A only to 17 % and b not at all, one update's chi-square
+  // exceeding the |r|^2 / sigma^2 it is bounded by.)
+  Eigen::MatrixXd S = A_.selfadjointView<Eigen::Lower>();
+  const double dmax = S.diagonal().maxCoeff();
+  const double stop = rel_tol * dmax;
+  std::vector<int> piv;
+  std::vector<char> used(n, 0);
+  Eigen::MatrixXd G(n, n);
+  for (int k = 0; k < n && dmax > 0.0; ++k) {
+    int p = -1;
+    for (int i = 0; i < n; ++i)
+      if (!used[i] && (p < 0 || S(i, i) > S(p, p))) p = i;
+    if (!(S(p, p) > stop)) break;
+    const double sd = std::sqrt(S(p, p));
+    Eigen::VectorXd g = S.col(p) / sd;  // S is symmetric: column p is row p
+    for (int i : piv) g(i) = 0.0;       // eliminated: zero up to rounding
+    g(p) = sd;
+    used[p] = 1;
+    piv.push_back(p);
+    G.row(k) = g.transpose();
+    // Schur complement over the directions not yet eliminated (row p becomes zero with it: g(p)
+    // g(j) = S(p, j); the entries of earlier pivots stay zero since g is zero there).
+    for (int j = 0; j < n; ++j)
+      if (!used[j]) S.col(j).noalias() -= g * g(j);
+    S.col(p).setZero();
+  }
+  const int m = static_cast<int>(piv.size());
+  // G^T r_c = b on the pivot rows: G(j, piv_k) = 0 for j > k, so a forward substitution.
+  ls.H = G.topRows(m);
   ls.r.resize(m);
-  for (int i = 0, k = 0; i < n; ++i) {
-    if (!(D(i) > rel_tol * dmax)) continue;
-    const double sd = std::sqrt(D(i));
-    ls.H.row(k) = sd * LtP.row(i);
-    ls.r(k) = y(i) / sd;
-    ++k;
+  for (int k = 0; k < m; ++k) {
+    const int p = piv[k];
+    double v = b_(p);
+    for (int j = 0; j < k; ++j) v -= G(j, p) * ls.r(j);
+    ls.r(k) = v / G(k, p);
   }
   return ls;
 }

@@ -184,10 +184,13 @@ UpdateResult State::update(const LinearSystem& ls, double chi2_limit, bool josep
     Eigen::MatrixXd R = ls.R;
     if (R.size() == 0) R = Eigen::MatrixXd::Identity(ls.rows(), ls.rows()) * ls.noise_var;
     P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
   } else {
-    P_.noalias() -= W.transpose() * W;
+    // One triangle by a symmetric rank-k update (half the products of a full W^T W), then
+    // mirrored: P stays exactly symmetric.
+    P_.selfadjointView<Eigen::Lower>().rankUpdate(W.transpose(), -1.0);
+    P_.triangularView<Eigen::StrictlyUpper>() = P_.transpose();
   }
-  P_ = 0.5 * (P_ + P_.transpose()).eval();
   if ((P_.diagonal().array() <= 0.0).any() || !P_.allFinite())
     throw std::runtime_error("State::update: covariance lost positive definiteness");
   for (const auto& b : blocks_) b->boxplus(dx.segment(b->offset(), b->size()));

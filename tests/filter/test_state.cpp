@@ -284,3 +284,69 @@ TEST_CASE("filter params dump and load through the config visitor", "[filter][co
   CHECK_THROWS_WITH(config::load_yaml_file(path, p), Catch::Contains("init.windw_s"));
   std::remove(path.c_str());
 }
+
+TEST_CASE("normal-equation compression of rows observing directions over many decades",
+          "[filter][state]") {
+  // MSCKF-like information: singular values of the stacked rows spread continuously over many
+  // decades plus an exact null space (unobservable directions), rows added in groups. The
+  // compressed rows must reproduce A = H^T H and b = H^T r up to the left-out small pivots, never
+  // claim more than the rows hold (chi-square at most |r|^2 / sigma^2), and give the update of
+  // the rows stacked and QR-compressed.
+  // Nine decades reach rounding level in A (information 1e-18 of the largest): those directions
+  // are left out.
+  const double decades = GENERATE(5.0, 9.0);
+  std::mt19937 rng(5);
+  const int n = 60, null_dims = 4, rows = 300;
+  const Eigen::MatrixXd U = Eigen::HouseholderQR<Eigen::MatrixXd>(randm(rows, rows, rng)).householderQ();
+  const Eigen::MatrixXd V = Eigen::HouseholderQR<Eigen::MatrixXd>(randm(n, n, rng)).householderQ();
+  Eigen::VectorXd sv = Eigen::VectorXd::Zero(n);
+  for (int i = 0; i < n - null_dims; ++i) sv(i) = 1e3 * std::pow(10.0, -decades * i / (n - null_dims - 1));
+  const Eigen::MatrixXd H = U.leftCols(n) * sv.asDiagonal() * V.transpose();
+  const double var = 1e-6;
+  std::normal_distribution<double> N01;
+  Eigen::VectorXd r(rows);
+  for (int i = 0; i < rows; ++i) r(i) = std::sqrt(var) * N01(rng);
+  r += H * randm(n, 1, rng) * 1e-3;  // a consistent part the rows observe
+  const Eigen::MatrixXd P0 = random_spd(n - 15, rng);
+  Eigen::MatrixXd Pfull = Eigen::MatrixXd::Identity(n, n) * 1e-4;
+  Pfull.topLeftCorner(15, 15) = random_spd(15, rng) * 1e-4;
+  auto make = [&](State& s) {
+    s.add_block(std::make_unique<VectorBlock>("x", Eigen::VectorXd::Zero(n - 15)), P0 * 1e-4);
+  };
+  State dense(ImuState(), Pfull.topLeftCorner(15, 15));
+  State sparse(ImuState(), Pfull.topLeftCorner(15, 15));
+  make(dense);
+  make(sparse);
+  NormalAccumulator acc({&sparse.imu(), sparse.find("x")}, var);
+  for (int g = 0; g < rows; g += 20) acc.add(H.middleRows(g, 20), r.segment(g, 20));
+  const LinearSystem c = acc.compressed();
+  const Eigen::MatrixXd A = H.transpose() * H;
+  const Eigen::VectorXd b = H.transpose() * r;
+  INFO("decades " << decades << ", kept rows " << c.rows());
+  if (decades < 6) CHECK(c.rows() == n - null_dims);
+  CHECK(c.rows() <= n - null_dims);
+  CHECK((c.H.transpose() * c.H - A).norm() < 1e-9 * A.norm());
+  CHECK((c.H.transpose() * c.r - b).norm() < 1e-6 * b.norm());
+  CHECK(c.r.squaredNorm() <= r.squaredNorm() * (1 + 1e-9));
+  LinearSystem all;
+  all.blocks = {&dense.imu(), dense.find("x")};
+  all.H = H;
+  all.r = r;
+  all.noise_var = var;
+  compress(all);
+  const UpdateResult ud = dense.update(all), us = sparse.update(c);
+  REQUIRE(ud.applied);
+  REQUIRE(us.applied);
+  CHECK(us.chi2 <= r.squaredNorm() / var);
+  // The QR-compressed rows also keep the residual's components along the null directions (noise
+  // only, no information); the normal equations leave them out.
+  CHECK(us.chi2 <= ud.chi2 * (1 + 1e-9));
+  if (decades < 6) {  // nothing left out: the same update
+    CHECK(us.chi2 > ud.chi2 - 3.0 * null_dims);
+    CHECK((dense.covariance() - sparse.covariance()).norm() < 1e-6 * dense.covariance().norm());
+    CHECK((dense.imu().value.p_IinW - sparse.imu().value.p_IinW).norm() < 1e-6 * dense.imu().value.p_IinW.norm() + 1e-12);
+  } else {  // what is left out is information: never a smaller covariance
+    const Eigen::VectorXd diff = (sparse.covariance() - dense.covariance()).diagonal();
+    CHECK(diff.minCoeff() > -1e-9 * dense.covariance().norm());
+  }
+}

@@ -122,9 +122,9 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
   const double sigma = params_.sigma_px / rig_.fu0;
   // The accepted features' rows are accumulated into the normal equations over their own
   // blocks (no stacked rows x all-columns matrix, no tall QR; the information H^T H / sigma^2
-  // is all the EKF update uses) and compressed by pivoted LDLT to at most one row per column.
-  // In double precision squaring the condition number is harmless here: the whitened rows'
-  // entries are O(1), so forming A = H^T H costs about 1e-16 * |A| of information.
+  // is all the EKF update uses) and compressed by a pivoted Cholesky to at most one row per
+  // column. Forming A = H^T H costs about 1e-16 * |A| of information; the factorisation stops
+  // above that level (NormalAccumulator::compressed), so the kept rows are exact to rounding.
   filter::NormalAccumulator acc(blocks, sigma * sigma);
   const bool use_fej = f.params().use_fej;
   for (std::uint64_t id : ids) {

@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   const double T = argc > 2 ? std::atof(argv[2]) : 6.0;
   SonarUpdaterParams up;
   up.point_to_plane = argc > 3 && std::atoi(argv[3]) != 0;
-  if (argc > 4) up.min_sigma_m = std::atof(argv[4]);
+  if (argc > 4) up.min_sigma_sio_m = std::atof(argv[4]);  // SIO: the floor without a camera
   if (argc > 5) up.max_correspondences = std::atoi(argv[5]);
   if (argc > 6) up.features.max_curvature_per_m = std::atof(argv[6]);
   if (argc > 7) up.pair_sigma_sio_m = std::atof(argv[7]);  // SIO: sio_nees uses without_camera()
@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   if (argc > 11) up.features.world_grid = std::atoi(argv[11]) != 0;
   const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed);
   std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
-              up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_m, up.max_correspondences,
+              up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_sio_m, up.max_correspondences,
               up.features.max_curvature_per_m, up.pair_sigma_sio_m, up.sagitta_noise ? "on" : "off", up.anchor_noise ? "on" : "off",
               up.features.world_grid ? "world" : "sonar-frame", runs, T, first_seed, first_seed + runs - 1, n.pose.size());
   // Two-sided 95% band of a run-mean of a chi-square NEES with `dof` degrees of freedom.

@@ -31,10 +31,11 @@ void compress(LinearSystem& ls);
 
 // Compression through the normal equations, for many stacked rows with isotropic noise: rows
 // are accumulated as A = H^T H, b = H^T r (a symmetric rank update per block of rows, no
-// stacked matrix), then factorised by pivoted LDLT, A = P^T L D L^T P, giving the square-root
-// system H_c = D^1/2 L^T P, r_c = D^-1/2 L^-1 P b with H_c^T H_c = A and H_c^T r_c = b: the same
-// EKF update as the stacked or QR-compressed system (pivots below rel_tol * max are dropped:
-// directions the rows do not observe).
+// stacked matrix), then factorised by a pivoted Cholesky, A = G^T G + S, giving the square-root
+// system H_c = G, r_c from G^T r_c = b: the same EKF update as the stacked or QR-compressed
+// system. The factorisation stops at the first pivot below rel_tol * the largest diagonal of A;
+// the remainder S (the directions the rows barely observe) is positive semi-definite, so what is
+// left out is information, never a wrong correction.
 class NormalAccumulator {
  public:
   NormalAccumulator(std::vector<const StateBlock*> blocks, double noise_var);
@@ -47,7 +48,7 @@ class NormalAccumulator {
   void add(const std::vector<const StateBlock*>& blocks, const Eigen::Ref<const Eigen::MatrixXd>& H,
            const Eigen::Ref<const Eigen::VectorXd>& r);
   int rows_added() const { return rows_; }
-  LinearSystem compressed(double rel_tol = 1e-9) const;
+  LinearSystem compressed(double rel_tol = 1e-12) const;
 
  private:
   std::vector<const StateBlock*> blocks_;

@@ -40,7 +40,15 @@ struct SonarUpdaterParams {
   double extrinsic_sigma_rad = 0.005;  // its prior sigma, rotation
   double extrinsic_sigma_m = 0.01;     // and translation
   double chi2_probability = 0.95;   // per-correspondence gate
-  double min_sigma_m = 0.01;        // floor of the measurement sigma per axis [m]
+  // Floor of the measurement sigma per axis [m]. With a camera the floor is 1.5 cm: the beam
+  // footprint biases a return's range by an amount that changes with the incidence angle and
+  // that nothing models, and where the camera is good that bias, not the vision, limits VISO
+  // (60 s, 1 cm -> 1.5 cm: VISO tank_normal 0.046 -> 0.036 % of distance, seed 2 0.052 ->
+  // 0.029 %, tank_dark 0.171 -> 0.145 %, tank_dark seed 2 0.163 -> 0.171 %). Without a camera
+  // (SIO) the floor stays 1 cm, for the reason given at pair_sigma_sio_m (1.5 cm: lake 0.32 ->
+  // 0.74 %, tank_normal seed 2 0.23 -> 0.29 %, tank_normal 0.31 -> 0.28 %, turbid 0.52 -> 0.45 %).
+  double min_sigma_m = 0.015;
+  double min_sigma_sio_m = 0.01;
   // Point-to-plane rows: the sagitta of the surface between the matched points (estimated from
   // the angle between their normals) counted as noise. The tangent plane of a keyframe feature
   // misses a curved surface by about that much at the current feature: on the tank's cylinders
@@ -83,6 +91,7 @@ struct SonarUpdaterParams {
   SonarUpdaterParams without_camera() const {
     SonarUpdaterParams p = *this;
     p.pair_sigma_m = pair_sigma_sio_m;
+    p.min_sigma_m = min_sigma_sio_m;
     return p;
   }
   template <class V>
@@ -98,6 +107,7 @@ struct SonarUpdaterParams {
     v("extrinsic_sigma_m", extrinsic_sigma_m, "prior sigma of the T_ISo translation [m]");
     v("chi2_probability", chi2_probability, "per-correspondence chi-square gate");
     v("min_sigma_m", min_sigma_m, "floor of the measurement sigma [m]");
+    v("min_sigma_sio_m", min_sigma_sio_m, "the same in SIO mode (no camera) [m]");
     v("sagitta_noise", sagitta_noise, "point-to-plane: count the surface's sagitta between matched points as noise");
     v("max_correspondences", max_correspondences, "residuals per keyframe at most");
     v("anchor_noise", anchor_noise, "add each scan's feature registration error to its clone (shared by all its pairs)");

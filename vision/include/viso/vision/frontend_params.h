@@ -28,7 +28,7 @@ struct StereoFrontendParams {
   double redetect_ratio = 0.8;  // detect only when tracks < redetect_ratio * max_features
 
   // Pyramidal KLT, shared pyramids for temporal and stereo tracking.
-  int klt_window_px = 13;
+  int klt_window_px = 11;
   int klt_levels = 2;  // pyramid levels above the full image (search range ~ window * 2^levels)
   int klt_iterations = 15;
   double klt_epsilon = 0.03;
