@@ -56,6 +56,7 @@ frontend:  # stereo visual front-end
   klt_epsilon: 0.03  # KLT convergence step, px
   temporal_fb_check: true  # forward-backward check of temporal KLT matches
   fb_threshold_px: 0.5  # forward-backward check limit, px
+  fb_window_px: 0  # KLT window of the temporal backward pass, px (0: klt_window_px)
   klt_max_error: 20  # KLT photometric limit, mean abs grey difference (0: off)
   stereo_fb_check: false  # forward-backward check of stereo matches too
   stereo_fine_first: false  # continuing stereo matches searched at full resolution first (whole pyramid if that fails)

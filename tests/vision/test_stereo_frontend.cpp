@@ -40,6 +40,7 @@ TEST_CASE("front-end: stereo matches and temporal tracks follow the true geometr
     params.temporal_fb_check = false;
   }
   SECTION("continuing stereo matches at full resolution first (stereo_fine_first)") { params.stereo_fine_first = true; }
+  SECTION("a smaller window for the temporal backward pass (fb_window_px)") { params.fb_window_px = 7; }
   StereoFrontend fe(params, sc.rig());
   const Pose T_C0C1 = sc.T_C0C1();
   std::map<std::uint64_t, Eigen::Vector2d> last_px;  // id -> cam0 pixel in the previous frame
@@ -294,6 +295,9 @@ TEST_CASE("front-end: forward-backward and epipolar checks drop matches on chang
 
 TEST_CASE("front-end: bad input is an error, colour input is converted", "[vision]") {
   const auto& sc = scene();
+  StereoFrontendParams wide_fb;
+  wide_fb.fb_window_px = wide_fb.klt_window_px + 2;  // beyond the pyramids' border
+  CHECK_THROWS_WITH(StereoFrontend(wide_fb, sc.rig()), Catch::Contains("fb_window_px"));
   StereoFrontend fe(StereoFrontendParams{}, sc.rig());
   StereoFrame f = sc.render(test::SyntheticStereo::T_WC0(0), 0);
   StereoFrame empty = f;

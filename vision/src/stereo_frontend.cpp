@@ -29,6 +29,8 @@ double ms_since(double t0) { return Clock::now() - t0; }
 const StereoFrontendParams& validated(const StereoFrontendParams& params) {
   if (params.klt_window_px < 5 || params.klt_levels < 0 || params.klt_iterations < 1)
     throw InputError("stereo front-end: klt_window_px >= 5, klt_levels >= 0, klt_iterations >= 1");
+  if (params.fb_window_px != 0 && (params.fb_window_px < 5 || params.fb_window_px > params.klt_window_px))
+    throw InputError("stereo front-end: fb_window_px must be 0 or between 5 and klt_window_px");
   if (params.clahe_tiles_x < 1 || params.clahe_tiles_y < 1 || params.clahe_clip_limit <= 0)
     throw InputError("stereo front-end: CLAHE tiles and clip limit must be positive");
   if (params.grid_cols < 1 || params.grid_rows < 1 || params.max_features < 1)
@@ -74,6 +76,8 @@ StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const StereoR
       clahe_(params.clahe_clip_limit, params.clahe_tiles_x, params.clahe_tiles_y),
       db_(params.max_track_length > 0 ? static_cast<size_t>(params.max_track_length) : 0),
       win_(params.klt_window_px, params.klt_window_px),
+      fb_win_(params.fb_window_px > 0 ? params.fb_window_px : params.klt_window_px,
+              params.fb_window_px > 0 ? params.fb_window_px : params.klt_window_px),
       criteria_(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, params.klt_iterations,
                 params.klt_epsilon) {
 }

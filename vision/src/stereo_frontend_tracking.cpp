@@ -47,7 +47,7 @@ float dist2(const cv::Point2f& a, const cv::Point2f& b) {
 void StereoFrontend::track_subset(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b,
                                   const std::vector<int>& idx, int levels, const std::vector<cv::Point2f>& from,
                                   std::vector<cv::Point2f>* to, std::vector<std::uint8_t>* status,
-                                  std::vector<float>* err) {
+                                  std::vector<float>* err, cv::Size win) {
   if (idx.empty()) return;
   sub_from_.clear();
   sub_to_.clear();
@@ -55,7 +55,7 @@ void StereoFrontend::track_subset(const std::vector<cv::Mat>& a, const std::vect
     sub_from_.push_back(from[i]);
     sub_to_.push_back((*to)[i]);
   }
-  cv::calcOpticalFlowPyrLK(a, b, sub_from_, sub_to_, sub_status_, sub_err_, win_, levels, criteria_,
+  cv::calcOpticalFlowPyrLK(a, b, sub_from_, sub_to_, sub_status_, sub_err_, win, levels, criteria_,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   for (size_t k = 0; k < idx.size(); ++k) {
     (*to)[idx[k]] = sub_to_[k];
@@ -102,7 +102,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
     // On the whole pyramid even where the seed lies close: at full resolution alone both searches
     // stay local, and on featureless noise (a blacked-out camera) the round trip then returns to
     // its start and passes (60 s tank_blackout VIO: 0.107 % of distance -> 0.21-0.28 %).
-    track_subset(cur_pyr_, prev_pyr_, full_idx_, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr);
+    track_subset(cur_pyr_, prev_pyr_, full_idx_, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr, fb_win_);
   } else {
     status_back_.assign(n, 1);
     pts_c_ = pts_a_;
@@ -236,10 +236,10 @@ void StereoFrontend::match_stereo() {
   // KLT of the points idx on the levels 0..levels from their seeds in pts_b_, and their
   // backward check when enabled (seeded by the reversed seed offset, see track_temporal).
   auto match = [&](const std::vector<int>& idx, int levels) {
-    track_subset(cur_pyr_, right_pyr_, idx, levels, cur_.px, &pts_b_, &status_, &err_);
+    track_subset(cur_pyr_, right_pyr_, idx, levels, cur_.px, &pts_b_, &status_, &err_, win_);
     if (!p_.stereo_fb_check) return;
     for (int i : idx) pts_c_[i] = pts_b_[i] + (cur_.px[i] - pred_[i]);
-    track_subset(right_pyr_, cur_pyr_, idx, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr);
+    track_subset(right_pyr_, cur_pyr_, idx, p_.klt_levels, pts_b_, &pts_c_, &status_back_, nullptr, win_);
   };
   // Accepts the match of point i if it passes the checks.
   auto accept = [&](size_t i) {

@@ -34,6 +34,10 @@ struct StereoFrontendParams {
   double klt_epsilon = 0.03;
   bool temporal_fb_check = true;  // track each temporal match back to the previous image
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
+  // KLT window of the temporal backward pass (0: klt_window_px). 7 px (VIO, 60 s): tank_dark
+  // 0.384 -> 0.324 % of distance, seed 2 0.385 -> 0.269 %, tank_blackout 0.149 -> 0.109 %, but
+  // tank_normal 0.033 -> 0.049 %, for 3-6 % less front-end time: off.
+  int fb_window_px = 0;
   double klt_max_error = 20.0;   // mean absolute grey difference of the matched windows (0: off)
   bool stereo_fb_check = false;  // also check left->right matches forward-backward
   // true: the stereo match of a track that had one in the previous frame (seeded by it, moved
@@ -83,6 +87,7 @@ struct StereoFrontendParams {
     v("klt_epsilon", klt_epsilon, "KLT convergence step, px");
     v("temporal_fb_check", temporal_fb_check, "forward-backward check of temporal KLT matches");
     v("fb_threshold_px", fb_threshold_px, "forward-backward check limit, px");
+    v("fb_window_px", fb_window_px, "KLT window of the temporal backward pass, px (0: klt_window_px)");
     v("klt_max_error", klt_max_error, "KLT photometric limit, mean abs grey difference (0: off)");
     v("stereo_fb_check", stereo_fb_check, "forward-backward check of stereo matches too");
     v("stereo_fine_first", stereo_fine_first,

@@ -91,7 +91,7 @@ class StereoFrontend {
   // levels 0..levels; writes to[i], status[i] and err[i] of those points only.
   void track_subset(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b, const std::vector<int>& idx,
                     int levels, const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to,
-                    std::vector<std::uint8_t>* status, std::vector<float>* err);
+                    std::vector<std::uint8_t>* status, std::vector<float>* err, cv::Size win);
   double median_depth();
 
   StereoFrontendParams p_;
@@ -101,6 +101,7 @@ class StereoFrontend {
   Clahe clahe_;
   FeatureDatabase db_;
   cv::Size win_;
+  cv::Size fb_win_;  // temporal backward pass
   cv::TermCriteria criteria_;
   std::uint64_t next_id_ = 1;
   bool have_prev_ = false;
