@@ -111,12 +111,11 @@ LinearSystem NormalAccumulator::compressed(double rel_tol) const {
   // run the kept rows reproduced A only to 17 % and b not at all, one update's chi-square
   // exceeding the |r|^2 / sigma^2 it is bounded by.)
   Eigen::MatrixXd S = A_.selfadjointView<Eigen::Lower>();
-  const double dmax = S.diagonal().maxCoeff();
-  const double stop = rel_tol * dmax;
+  const double stop = rel_tol * S.diagonal().maxCoeff();
   std::vector<int> piv;
   std::vector<char> used(n, 0);
   Eigen::MatrixXd G(n, n);
-  for (int k = 0; k < n && dmax > 0.0; ++k) {
+  for (int k = 0; k < n; ++k) {
     int p = -1;
     for (int i = 0; i < n; ++i)
       if (!used[i] && (p < 0 || S(i, i) > S(p, p))) p = i;

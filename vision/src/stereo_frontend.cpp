@@ -76,8 +76,7 @@ StereoFrontend::StereoFrontend(const StereoFrontendParams& params, const StereoR
       clahe_(params.clahe_clip_limit, params.clahe_tiles_x, params.clahe_tiles_y),
       db_(params.max_track_length > 0 ? static_cast<size_t>(params.max_track_length) : 0),
       win_(params.klt_window_px, params.klt_window_px),
-      fb_win_(params.fb_window_px > 0 ? params.fb_window_px : params.klt_window_px,
-              params.fb_window_px > 0 ? params.fb_window_px : params.klt_window_px),
+      fb_win_(params.fb_window_px > 0 ? cv::Size(params.fb_window_px, params.fb_window_px) : win_),
       criteria_(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, params.klt_iterations,
                 params.klt_epsilon) {
 }
