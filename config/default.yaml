@@ -50,7 +50,7 @@ frontend:  # stereo visual front-end
   fast_threshold_min: 7  # FAST threshold retried in empty cells
   border_px: 8  # no features closer than this to the border, px
   redetect_ratio: 0.8  # detect new corners when tracks < ratio * max_features
-  klt_window_px: 11  # KLT window side, px
+  klt_window_px: 8  # KLT window side, px
   klt_levels: 2  # KLT pyramid levels above full resolution
   klt_iterations: 15  # KLT iterations per level
   klt_epsilon: 0.03  # KLT convergence step, px
@@ -58,6 +58,7 @@ frontend:  # stereo visual front-end
   fb_threshold_px: 0.5  # forward-backward check limit, px
   fb_window_px: 0  # KLT window of the temporal backward pass, px (0: klt_window_px)
   klt_max_error: 20  # KLT photometric limit, mean abs grey difference (0: off)
+  klt_error_ratio: 3  # temporal KLT error limit as a multiple of the frame's median (0: off)
   stereo_fb_check: false  # forward-backward check of stereo matches too
   stereo_fine_first: false  # continuing stereo matches searched at full resolution first (whole pyramid if that fails)
   stereo_epipolar_px: 1  # stereo epipolar distance limit, px

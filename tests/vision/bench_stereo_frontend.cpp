@@ -90,6 +90,10 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
   // and only interleaved figures compare.
   const StereoFrontendParams defaults;
   run("defaults", defaults);
+  StereoFrontendParams w11 = defaults;
+  w11.klt_window_px = 11;  // the default until 2026-12-17: 8 SIMD pixels per row and 3 scalar
+  run("11 px KLT window (klt_window_px: 11)", w11);
+  run("defaults again", defaults);
   StereoFrontendParams fine = defaults;
   fine.stereo_fine_first = true;
   run("continuing stereo matches at full resolution first (stereo_fine_first: true)", fine);

@@ -242,8 +242,11 @@ TEST_CASE("front-end: the IMU rotation prior carries tracks through fast turns",
 }
 
 // Content that changes under the features (a sudden occluder in cam0, or a region of cam1 that
-// does not show what cam0 shows): KLT still returns positions there, the forward-backward and
-// epipolar checks must drop them. RANSAC is off so that only those checks act.
+// does not show what cam0 shows): KLT still returns positions there, the forward-backward,
+// photometric and epipolar checks must drop them. RANSAC is off so that only those checks act.
+// (With the 8 px window one track on the occluder came back within 0.37 px, 9.5 grey levels
+// off against the frame's median of 1: the limit relative to the median, klt_error_ratio,
+// drops it.)
 TEST_CASE("front-end: forward-backward and epipolar checks drop matches on changed content", "[vision]") {
   const auto& sc = scene();
   cv::Mat junk(140, 160, CV_8U);
@@ -298,6 +301,9 @@ TEST_CASE("front-end: bad input is an error, colour input is converted", "[visio
   StereoFrontendParams wide_fb;
   wide_fb.fb_window_px = wide_fb.klt_window_px + 2;  // beyond the pyramids' border
   CHECK_THROWS_WITH(StereoFrontend(wide_fb, sc.rig()), Catch::Contains("fb_window_px"));
+  StereoFrontendParams below_median;
+  below_median.klt_error_ratio = 0.5;  // would reject half of every frame's tracks
+  CHECK_THROWS_WITH(StereoFrontend(below_median, sc.rig()), Catch::Contains("klt_error_ratio"));
   StereoFrontend fe(StereoFrontendParams{}, sc.rig());
   StereoFrame f = sc.render(test::SyntheticStereo::T_WC0(0), 0);
   StereoFrame empty = f;

@@ -108,13 +108,27 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
     pts_c_ = pts_a_;
   }
   const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
+  // The photometric limit: the fixed one, and klt_error_ratio times the median of this frame's.
+  double max_error = p_.klt_max_error;
+  if (p_.klt_error_ratio > 0) {
+    err_sorted_.clear();
+    for (size_t i = 0; i < n; ++i)
+      if (status_[i] && std::isfinite(err_[i])) err_sorted_.push_back(err_[i]);
+    constexpr size_t kMinTracksForMedian = 8;
+    if (err_sorted_.size() >= kMinTracksForMedian) {
+      auto mid = err_sorted_.begin() + err_sorted_.size() / 2;
+      std::nth_element(err_sorted_.begin(), mid, err_sorted_.end());
+      const double limit = p_.klt_error_ratio * *mid;
+      if (limit > 0 && (max_error <= 0 || limit < max_error)) max_error = limit;
+    }
+  }
   src_index_.clear();
   xy_prev_.clear();
   xy_cur_.clear();
   for (size_t i = 0; i < n; ++i) {
     if (!status_[i] || !inside(cam, pts_b_[i], p_.border_px * 0.5)) continue;  // lost
     // err_ is the forward pass's: the backward pass does not write it.
-    if (!status_back_[i] || !photometric_match(p_.klt_max_error, err_[i]) || dist2(pts_c_[i], pts_a_[i]) > fb2) {
+    if (!status_back_[i] || !photometric_match(max_error, err_[i]) || dist2(pts_c_[i], pts_a_[i]) > fb2) {
       ++out->num_rejected;
       continue;
     }

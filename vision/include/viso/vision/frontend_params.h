@@ -28,17 +28,34 @@ struct StereoFrontendParams {
   double redetect_ratio = 0.8;  // detect only when tracks < redetect_ratio * max_features
 
   // Pyramidal KLT, shared pyramids for temporal and stereo tracking.
-  int klt_window_px = 11;
+  // Window side 8 px: OpenCV's KLT runs each window row in 8-pixel SIMD steps and the rest one
+  // pixel at a time, so 8 px (64 pixels) costs a third of 11 px (121) and half of 9 px per point.
+  // 60 s, VIO / VISO, 8 against 11 px: front-end 3.6 against 5.0-5.6 ms per stereo frame; on the
+  // seven tuned sequences VIO is better on six, worse in turbid water (0.037 -> 0.070 %), VISO
+  // better on three; on four fresh seeds level (tank_normal seed 3 0.041 / 0.043 against 0.042 /
+  // 0.044 %, lake seed 2 0.055 / 0.069 against 0.095 / 0.094 %, worse on tank_blackout and
+  // tank_turbid seed 2: 0.116 / 0.057 against 0.094 / 0.049 %, 0.070 / 0.048 against 0.052 /
+  // 0.040 %). An 8 x 11 window (taller, same SIMD steps) was no better.
+  int klt_window_px = 8;
   int klt_levels = 2;  // pyramid levels above the full image (search range ~ window * 2^levels)
   int klt_iterations = 15;
   double klt_epsilon = 0.03;
   bool temporal_fb_check = true;  // track each temporal match back to the previous image
   double fb_threshold_px = 0.5;  // forward-backward round-trip error limit
-  // KLT window of the temporal backward pass (0: klt_window_px). 7 px (VIO, 60 s): tank_dark
-  // 0.384 -> 0.324 % of distance, seed 2 0.385 -> 0.269 %, tank_blackout 0.149 -> 0.109 %, but
-  // tank_normal 0.033 -> 0.049 %, for 3-6 % less front-end time: off.
+  // KLT window of the temporal backward pass (0: klt_window_px). Measured with 11 px windows,
+  // 7 px (VIO, 60 s): tank_dark 0.384 -> 0.324 % of distance, seed 2 0.385 -> 0.269 %,
+  // tank_blackout 0.149 -> 0.109 %, but tank_normal 0.033 -> 0.049 %, for 3-6 % less front-end
+  // time: off.
   int fb_window_px = 0;
   double klt_max_error = 20.0;   // mean absolute grey difference of the matched windows (0: off)
+  // Temporal matches whose KLT error exceeds this multiple of the median over the frame's tracks
+  // are rejected too (0: off; not judged with fewer than 8 tracks). A match that converged onto
+  // different content (an occluder, a reflection) stands out against the frame's own noise
+  // level, which the fixed limit above cannot know: on the simulated sequences the 99.9th
+  // percentile of the error of kept tracks is 2.9 (tank_normal), 1.9 (tank_dark) and 1.6
+  // (tank_turbid) times the median, and an 8 px window put one on a sudden occluder at 9.5
+  // grey levels against a median of 1 (tests/vision).
+  double klt_error_ratio = 3.0;
   bool stereo_fb_check = false;  // also check left->right matches forward-backward
   // true: the stereo match of a track that had one in the previous frame (seeded by it, moved
   // like the left pixel; the disparity changes by a fraction of a pixel per frame) runs at full
@@ -89,6 +106,7 @@ struct StereoFrontendParams {
     v("fb_threshold_px", fb_threshold_px, "forward-backward check limit, px");
     v("fb_window_px", fb_window_px, "KLT window of the temporal backward pass, px (0: klt_window_px)");
     v("klt_max_error", klt_max_error, "KLT photometric limit, mean abs grey difference (0: off)");
+    v("klt_error_ratio", klt_error_ratio, "temporal KLT error limit as a multiple of the frame's median (0: off)");
     v("stereo_fb_check", stereo_fb_check, "forward-backward check of stereo matches too");
     v("stereo_fine_first", stereo_fine_first,
       "continuing stereo matches searched at full resolution first (whole pyramid if that fails)");

@@ -117,6 +117,7 @@ class StereoFrontend {
   std::vector<cv::Point2f> pts_a_, pts_b_, pts_c_, pred_, new_pts_;
   std::vector<std::uint8_t> status_, status_back_, mask_;
   std::vector<float> err_;
+  std::vector<float> err_sorted_;  // the frame's forward KLT errors, for their median
   // KLT on subsets of the points (track_subset): the points tracked forward (temporal backward
   // check) or the stereo search groups, the gathered points, their results.
   std::vector<int> fine_idx_, full_idx_;
