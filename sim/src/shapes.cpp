@@ -86,10 +86,8 @@ Polyhedron::Polyhedron(std::vector<Polygon> faces) : faces_(std::move(faces)) {
 }
 
 bool Polyhedron::intersect(const Ray& ray, double t_max, SurfaceHit* hit) const {
-  const Vec3& o = ray.o;
-  const Vec3& d = ray.d;
   double t0, t1;
-  if (!bounds.clip(o, ray.inv_d, t_max, &t0, &t1)) return false;
+  if (!bounds.clip(ray.o, ray.inv_d, t_max, &t0, &t1)) return false;
   bool any = false;
   for (const auto& f : faces_)
     if (f.intersect(ray, t_max, hit)) t_max = hit->t, any = true;
