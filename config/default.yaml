@@ -59,6 +59,7 @@ frontend:  # stereo visual front-end
   fb_window_px: 0  # KLT window of the temporal backward pass, px (0: klt_window_px)
   klt_max_error: 20  # KLT photometric limit, mean abs grey difference (0: off)
   klt_error_ratio: 3  # temporal KLT error limit as a multiple of the frame's median (0: off)
+  klt_error_floor: 4  # the relative limit is at least this, mean abs grey difference
   stereo_fb_check: false  # forward-backward check of stereo matches too
   stereo_fine_first: false  # continuing stereo matches searched at full resolution first (whole pyramid if that fails)
   stereo_epipolar_px: 1  # stereo epipolar distance limit, px

@@ -37,6 +37,8 @@ const StereoFrontendParams& validated(const StereoFrontendParams& params) {
     throw InputError("stereo front-end: grid_cols, grid_rows and max_features must be >= 1");
   if (!(params.klt_error_ratio == 0 || params.klt_error_ratio >= 1))
     throw InputError("stereo front-end: klt_error_ratio must be 0 (off) or >= 1");
+  if (!(params.klt_error_floor >= 0))
+    throw InputError("stereo front-end: klt_error_floor must be >= 0");
   if (!(params.ransac_confidence > 0 && params.ransac_confidence < 1))
     throw InputError("stereo front-end: ransac_confidence must be in (0, 1)");
   return params;

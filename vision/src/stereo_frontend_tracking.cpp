@@ -108,7 +108,8 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
     pts_c_ = pts_a_;
   }
   const float fb2 = static_cast<float>(p_.fb_threshold_px * p_.fb_threshold_px);
-  // The photometric limit: the fixed one, and klt_error_ratio times the median of this frame's.
+  // The photometric limit: the fixed one, and klt_error_ratio times the median of this frame's
+  // (at least klt_error_floor).
   double max_error = p_.klt_max_error;
   if (p_.klt_error_ratio > 0) {
     err_sorted_.clear();
@@ -118,7 +119,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
     if (err_sorted_.size() >= kMinTracksForMedian) {
       auto mid = err_sorted_.begin() + err_sorted_.size() / 2;
       std::nth_element(err_sorted_.begin(), mid, err_sorted_.end());
-      const double limit = p_.klt_error_ratio * *mid;
+      const double limit = std::max(p_.klt_error_ratio * *mid, p_.klt_error_floor);
       if (limit > 0 && (max_error <= 0 || limit < max_error)) max_error = limit;
     }
   }

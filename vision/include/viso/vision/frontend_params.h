@@ -54,8 +54,11 @@ struct StereoFrontendParams {
   // level, which the fixed limit above cannot know: on the simulated sequences the 99.9th
   // percentile of the error of kept tracks is 2.9 (tank_normal), 1.9 (tank_dark) and 1.6
   // (tank_turbid) times the median, and an 8 px window put one on a sudden occluder at 9.5
-  // grey levels against a median of 1 (tests/vision).
+  // grey levels against a median of 1 (tests/vision). The relative limit never goes below
+  // klt_error_floor: on clean, noise-free images the median can be a fraction of a grey level,
+  // and three times that would reject sound matches whose window merely changed a little.
   double klt_error_ratio = 3.0;
+  double klt_error_floor = 4.0;  // grey levels
   bool stereo_fb_check = false;  // also check left->right matches forward-backward
   // true: the stereo match of a track that had one in the previous frame (seeded by it, moved
   // like the left pixel; the disparity changes by a fraction of a pixel per frame) runs at full
@@ -107,6 +110,7 @@ struct StereoFrontendParams {
     v("fb_window_px", fb_window_px, "KLT window of the temporal backward pass, px (0: klt_window_px)");
     v("klt_max_error", klt_max_error, "KLT photometric limit, mean abs grey difference (0: off)");
     v("klt_error_ratio", klt_error_ratio, "temporal KLT error limit as a multiple of the frame's median (0: off)");
+    v("klt_error_floor", klt_error_floor, "the relative limit is at least this, mean abs grey difference");
     v("stereo_fb_check", stereo_fb_check, "forward-backward check of stereo matches too");
     v("stereo_fine_first", stereo_fine_first,
       "continuing stereo matches searched at full resolution first (whole pyramid if that fails)");
