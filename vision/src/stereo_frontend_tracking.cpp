@@ -37,6 +37,12 @@ Eigen::Vector2d undistort(const CameraIntrinsics& cam, const cv::Point2f& px) {
 bool photometric_match(double max_error, float err) {
   return max_error <= 0 || (std::isfinite(err) && err <= max_error);
 }
+// The stricter of two photometric limits in photometric_match's convention (<= 0: no limit).
+double stricter_limit(double a, double b) {
+  if (a <= 0) return b;
+  if (b <= 0) return a;
+  return std::min(a, b);
+}
 float dist2(const cv::Point2f& a, const cv::Point2f& b) {
   const cv::Point2f d = a - b;
   return d.x * d.x + d.y * d.y;
@@ -119,8 +125,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
     if (err_sorted_.size() >= kMinTracksForMedian) {
       auto mid = err_sorted_.begin() + err_sorted_.size() / 2;
       std::nth_element(err_sorted_.begin(), mid, err_sorted_.end());
-      const double limit = std::max(p_.klt_error_ratio * *mid, p_.klt_error_floor);
-      if (limit > 0 && (max_error <= 0 || limit < max_error)) max_error = limit;
+      max_error = stricter_limit(max_error, std::max(p_.klt_error_ratio * *mid, p_.klt_error_floor));
     }
   }
   src_index_.clear();
