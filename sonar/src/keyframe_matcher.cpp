@@ -2,10 +2,25 @@
 
 namespace viso::sonar {
 
-KeyframeMatch match_to_keyframe(const std::vector<SurfaceFeature>& cur, const Pose& T_KI_prior,
+KeyframeMatch match_to_keyframe(const std::vector<SurfaceFeature>& current, const Pose& T_KI_prior,
                                 const SonarKeyframe& kf, const MatchParams& prm) {
   KeyframeMatch m;
-  if (!kf.index || cur.empty() || kf.features.empty()) return m;
+  if (!kf.index || current.empty() || kf.features.empty()) return m;
+  // An even subset of the current features (their indices in `sel`), or all of them.
+  std::vector<SurfaceFeature> subset;
+  std::vector<int> sel;
+  const std::size_t n_all = current.size();
+  if (prm.max_current_features > 0 && n_all > static_cast<std::size_t>(prm.max_current_features)) {
+    const std::size_t keep = static_cast<std::size_t>(prm.max_current_features);
+    subset.reserve(keep);
+    sel.reserve(keep);
+    for (std::size_t j = 0; j < keep; ++j) {
+      sel.push_back(static_cast<int>(j * n_all / keep));
+      subset.push_back(current[sel.back()]);
+    }
+  }
+  const std::vector<SurfaceFeature>& cur = sel.empty() ? current : subset;
+  m.current_used = static_cast<int>(cur.size());
   const auto first = associate(cur, T_KI_prior, kf.features, *kf.index, prm.association);
   m.candidates = static_cast<int>(first.size());
   const RansacResult r1 = ransac_rigid(cur, kf.features, first, prm.ransac);
@@ -23,6 +38,8 @@ KeyframeMatch match_to_keyframe(const std::vector<SurfaceFeature>& cur, const Po
   m.T_SoK_SoI = r2.T_SoK_SoI;
   m.rejected = static_cast<int>(second.size() - r2.inliers.size());
   m.inliers = r2.inliers;
+  if (!sel.empty())  // back to indices into `current`
+    for (Correspondence& c : m.inliers) c.cur = sel[c.cur];
   return m;
 }
 

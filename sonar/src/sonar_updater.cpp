@@ -59,13 +59,16 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
   const Pose T_ISo_now = T_ISo();
   const Pose T_WSo_i = clone->value * T_ISo_now;  // IMU-propagated prior of this scan
   std::vector<SonarPairObservation> pairs;
-  int inliers_newest = 0;
+  int inliers_newest = 0, used_newest = 0;
   for (const auto& kf : keyframes_.all()) {
     const filter::CloneBlock* ck = f.clone_at(kGroup, static_cast<TimeNs>(kf.clone_id));
     const Pose T_WSo_k = ck->value * T_ISo_now;
     const KeyframeMatch m = match_to_keyframe(feats, T_WSo_k.inverse() * T_WSo_i, kf, p_.match);
     if (!m.ok || static_cast<int>(m.inliers.size()) < p_.min_inliers) continue;
-    if (&kf == keyframes_.newest()) inliers_newest = static_cast<int>(m.inliers.size());
+    if (&kf == keyframes_.newest()) {
+      inliers_newest = static_cast<int>(m.inliers.size());
+      used_newest = m.current_used;
+    }
     SonarPairObservation obs;
     obs.clone_k = ck;
     obs.features_k = &kf.features;
@@ -108,7 +111,8 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
   const Pose T_WSo_upd = clone->value * T_ISo();
   for (const auto& kf : keyframes_.all())
     keyframes_.set_pose(kf.clone_id, f.clone_at(kGroup, static_cast<TimeNs>(kf.clone_id))->value * T_ISo());
-  const double overlap = keyframes_.empty() ? 0.0 : static_cast<double>(inliers_newest) / feats.size();
+  // Overlap: the share of the matched current features that the newest keyframe explains.
+  const double overlap = used_newest > 0 ? static_cast<double>(inliers_newest) / used_newest : 0.0;
   if (keyframes_.needs_keyframe(T_WSo_upd, overlap)) {
     const auto dropped = keyframes_.add(static_cast<std::uint64_t>(scan.t_ns), scan.t_ns, T_WSo_upd,
                                         std::move(feats));

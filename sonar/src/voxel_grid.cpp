@@ -24,33 +24,51 @@ Eigen::Vector3i VoxelGrid::key_of(const Eigen::Vector3f& p) const {
 }
 
 VoxelGrid::VoxelGrid(const std::vector<Eigen::Vector3f>& points, double voxel_m) : voxel_m_(voxel_m) {
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i)
-    keyed[i] = {pack(key_of(points[i])), static_cast<std::uint32_t>(i)};
-  std::sort(keyed.begin(), keyed.end());
-  order_.resize(points.size());
-  for (std::size_t i = 0; i < keyed.size(); ++i) {
-    order_[i] = keyed[i].second;
-    if (i == 0 || keyed[i].first != keyed[i - 1].first) {
-      Cell c;
-      c.key = key_of(points[keyed[i].second]);
-      c.begin = static_cast<std::uint32_t>(i);
-      cells_.push_back(c);
-    }
-    cells_.back().end = static_cast<std::uint32_t>(i + 1);
-  }
+  // One pass assigns each point its voxel through the hash, then the voxels (not the points) are
+  // sorted by key and a counting sort groups the points: sorting all (key, index) pairs was a
+  // fifth of the sonar front-end. Voxels come in key order, points in input order within one
+  // (as a stable sort of the points by key). The table is sized for one voxel per point, so it
+  // stays at most half full.
+  const std::size_t n = points.size();
   std::size_t capacity = 16;
-  while (capacity < 2 * cells_.size()) capacity *= 2;
+  while (capacity < 2 * n) capacity *= 2;
   mask_ = capacity - 1;
   slot_key_.assign(capacity, kEmpty);
   slot_cell_.assign(capacity, -1);
-  for (std::size_t c = 0; c < cells_.size(); ++c) {
-    const std::uint64_t key = pack(cells_[c].key);
+  std::vector<std::uint32_t> cell_of(n);  // first-seen voxel number of each point
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> seen;  // (key, first point) per voxel
+  std::vector<std::uint32_t> count;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t key = pack(key_of(points[i]));
     std::uint64_t s = slot_of(key) & mask_;
-    while (slot_key_[s] != kEmpty) s = (s + 1) & mask_;
-    slot_key_[s] = key;
-    slot_cell_[s] = static_cast<int>(c);
+    while (slot_key_[s] != kEmpty && slot_key_[s] != key) s = (s + 1) & mask_;
+    if (slot_key_[s] == kEmpty) {
+      slot_key_[s] = key;
+      slot_cell_[s] = static_cast<int>(seen.size());
+      seen.emplace_back(key, static_cast<std::uint32_t>(i));
+      count.push_back(0);
+    }
+    cell_of[i] = static_cast<std::uint32_t>(slot_cell_[s]);
+    ++count[cell_of[i]];
   }
+  // Key order: rank[first-seen number] = place in cells_.
+  std::vector<std::uint32_t> by_key(seen.size());
+  for (std::size_t c = 0; c < seen.size(); ++c) by_key[c] = static_cast<std::uint32_t>(c);
+  std::sort(by_key.begin(), by_key.end(), [&](std::uint32_t a, std::uint32_t b) { return seen[a].first < seen[b].first; });
+  std::vector<std::uint32_t> rank(seen.size());
+  cells_.resize(seen.size());
+  std::uint32_t begin = 0;
+  for (std::size_t r = 0; r < by_key.size(); ++r) {
+    const std::uint32_t c = by_key[r];
+    rank[c] = static_cast<std::uint32_t>(r);
+    cells_[r].key = key_of(points[seen[c].second]);
+    cells_[r].begin = cells_[r].end = begin;  // end advances in the scatter, to begin + count
+    begin += count[c];
+  }
+  for (std::size_t s = 0; s < capacity; ++s)
+    if (slot_cell_[s] >= 0) slot_cell_[s] = static_cast<int>(rank[slot_cell_[s]]);
+  order_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) order_[cells_[rank[cell_of[i]]].end++] = static_cast<std::uint32_t>(i);
 }
 
 int VoxelGrid::find(const Eigen::Vector3i& key) const {

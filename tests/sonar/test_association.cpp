@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <random>
+#include <set>
 
 #include "sonar_sim.h"
 #include "viso/sonar/association.h"
@@ -198,6 +199,31 @@ TEST_CASE("association + RANSAC: precision >= 95% vs ground truth", "[sonar][ass
   CHECK(m.inliers.size() > 200);
   CHECK(rotation_angle_between(m.T_SoK_SoI.R, T_KI_true.R) < 0.5 * M_PI / 180);
   CHECK((m.T_SoK_SoI.p - T_KI_true.p).norm() < 0.03);
+  CHECK(m.current_used == static_cast<int>(fi.size()));
+
+  // Matching an even third of the current features: the inliers index the full list (a wrong
+  // remapping would pair features metres apart: precision near 0) and are still true ones.
+  MatchParams sub;
+  sub.max_current_features = static_cast<int>(fi.size() / 3);
+  const KeyframeMatch ms = match_to_keyframe(fi, T_KI_prior, kf, sub);
+  REQUIRE(ms.ok);
+  CHECK(ms.current_used == sub.max_current_features);
+  std::set<int> used_cur;
+  int true_s = 0;
+  for (const auto& c : ms.inliers) {
+    REQUIRE(c.cur >= 0);
+    REQUIRE(c.cur < static_cast<int>(fi.size()));
+    used_cur.insert(c.cur);
+    true_s += is_true(sc, T_WK, T_WI, fk[c.key], fi[c.cur], 0.25);
+  }
+  INFO("subset matcher: " << ms.inliers.size() << " inliers of " << ms.current_used << ", " << true_s << " true");
+  CHECK(used_cur.size() == ms.inliers.size());  // each current feature at most once
+  CHECK(static_cast<double>(true_s) / ms.inliers.size() >= 0.95);
+  CHECK(ms.inliers.size() > 0.25 * m.inliers.size());
+  CHECK(ms.inliers.size() < 0.5 * m.inliers.size());
+  // A third of the pairs: the motion's error grows by about sqrt(3) over the full set's bounds.
+  CHECK(rotation_angle_between(ms.T_SoK_SoI.R, T_KI_true.R) < std::sqrt(3.0) * 0.5 * M_PI / 180);
+  CHECK((ms.T_SoK_SoI.p - T_KI_true.p).norm() < std::sqrt(3.0) * 0.03);
 }
 
 TEST_CASE("RANSAC refuses when there is no consensus", "[sonar][ransac]") {

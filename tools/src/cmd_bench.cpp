@@ -82,13 +82,14 @@ int run_bench(const BenchArgs& a) {
                 r.wall_s, r.realtime_factor, r.peak_rss_mib);
     for (const auto& t : r.timings)
       if (t.stats.count())
-        std::printf("  %-16s n %6zu  mean %8.3f ms  p99 %8.3f ms  total %8.1f ms\n", t.stage.c_str(), t.stats.count(),
+        std::printf("  %-18s n %6zu  mean %8.3f ms  p99 %8.3f ms  total %8.1f ms\n", t.stage.c_str(), t.stats.count(),
                     t.stats.mean_ms(), t.stats.p99_ms(), t.stats.total_ms());
     // Real-time factors on one core from the stage totals: the estimator alone (what a vehicle
     // running on decoded camera frames and sonar packets pays), with the dataset's PNG/PCD
     // decoding added, and the map on its own.
     double est_ms = 0, read_ms = 0, map_ms = 0;
     for (const auto& t : r.timings) {
+      if (t.stage.find('.') != std::string::npos) continue;  // a part of another stage
       if (t.stage == "read") read_ms = t.stats.total_ms();
       else if (t.stage == "map") map_ms = t.stats.total_ms();
       else est_ms += t.stats.total_ms();

@@ -22,7 +22,7 @@ void print_summary(const RunResult& r, const std::string& out) {
   std::printf("  %s\n", r.init_status.c_str());
   for (const auto& t : r.timings)
     if (t.stats.count() > 0)
-      std::printf("  %-16s %7zu x  mean %7.3f ms  p99 %7.3f ms\n", t.stage.c_str(), t.stats.count(), t.stats.mean_ms(),
+      std::printf("  %-18s %7zu x  mean %7.3f ms  p99 %7.3f ms\n", t.stage.c_str(), t.stats.count(), t.stats.mean_ms(),
                   t.stats.p99_ms());
   if (r.accuracy)
     std::printf("  accuracy (%s aligned): translation RMSE %.4f m (%.3f %% of %.1f m), rotation RMSE %.3f deg\n",

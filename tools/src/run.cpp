@@ -204,7 +204,13 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     r.timings.push_back({"visual_frontend", v->frontend_timing()});
     r.timings.push_back({"visual_update", v->update_timing()});
   }
-  if (sys.sonar()) r.timings.push_back({"sonar", sys.sonar_timing()});
+  if (sys.sonar()) {
+    r.timings.push_back({"sonar", sys.sonar_timing()});
+    // Parts of "sonar" (names with a dot are inside another stage; totals must not add them).
+    r.timings.push_back({"sonar.features", sys.sonar_features_timing()});
+    r.timings.push_back({"sonar.association", sys.sonar_association_timing()});
+    r.timings.push_back({"sonar.update", sys.sonar_update_timing()});
+  }
   if (sys.calibration()) r.timings.push_back({"calibration", sys.calib_timing()});
   if (sys.mapper()) r.timings.push_back({"map", sys.map_timing()});
   for (const auto& w : sys.warnings()) warnings.push_back(w);

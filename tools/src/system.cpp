@@ -120,6 +120,9 @@ void System::on_scan(const SonarScan& s) {
       sonar_->process(filter_, s);
     }
     const auto& st = sonar_->last_step();
+    sonar_features_ms_.add_ms(st.features_ms);
+    sonar_association_ms_.add_ms(st.association_ms);
+    sonar_update_ms_.add_ms(st.update_ms);
     counts_.sonar_updates += st.result.applied ? 1 : 0;
     counts_.sonar_gated += st.gated_out;
     counts_.sonar_inliers += st.inliers;

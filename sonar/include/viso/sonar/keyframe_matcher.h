@@ -16,6 +16,10 @@ struct MatchParams {
   double refine_radius_m = 0.25;      // second pass radius, around the RANSAC motion [m]
   double max_prior_translation_m = 0.5;  // RANSAC motion farther than this from the prior: refused
   double max_prior_rotation_rad = 0.15;
+  // Current-scan features taken into the matching, evenly spread through the scan's voxel order
+  // (0: all). The updater keeps at most a few hundred rows per keyframe, so matching every
+  // feature mostly costs time: the k-d tree searches and the RANSAC scoring grow with it.
+  int max_current_features = 0;
   RansacParams ransac;
   template <class V>
   void visit(V& v) {
@@ -23,6 +27,7 @@ struct MatchParams {
     v("refine_radius_m", refine_radius_m, "second association radius [m]");
     v("max_prior_translation_m", max_prior_translation_m, "largest accepted distance from the prior [m]");
     v("max_prior_rotation_rad", max_prior_rotation_rad, "largest accepted rotation from the prior [rad]");
+    v("max_current_features", max_current_features, "current-scan features matched at most, evenly spread (0: all)");
     v.section("ransac", ransac, "outlier rejection");
   }
 };
@@ -33,6 +38,7 @@ struct KeyframeMatch {
   std::vector<Correspondence> inliers;
   int candidates = 0;                    // associations of the first pass
   int rejected = 0;                      // associations of the final pass rejected by RANSAC
+  int current_used = 0;                  // current features taken into the matching
 };
 
 KeyframeMatch match_to_keyframe(const std::vector<SurfaceFeature>& current, const Pose& T_SoK_SoI_prior,

@@ -1,6 +1,7 @@
 #pragma once
-// A sparse voxel grid over a point set: points sorted by voxel, each occupied voxel a contiguous
-// range. Used for the isolated-return test and the surface features (26-neighbourhoods).
+// A sparse voxel grid over a point set: points grouped by voxel, each occupied voxel a contiguous
+// range (voxels in key order, points in input order within a voxel). Used for the
+// isolated-return test and the surface features (26-neighbourhoods).
 #include <Eigen/Core>
 #include <cstdint>
 #include <vector>
@@ -21,7 +22,7 @@ class VoxelGrid {
   // Index of the cell holding key, or -1.
   int find(const Eigen::Vector3i& key) const;
   const std::vector<Cell>& cells() const { return cells_; }
-  // Point indices sorted by cell.
+  // Point indices grouped by cell.
   const std::vector<std::uint32_t>& order() const { return order_; }
   double voxel_m() const { return voxel_m_; }
 

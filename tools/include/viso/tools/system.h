@@ -54,6 +54,11 @@ class System {
   const vision::VisualPipeline* visual() const { return visual_.get(); }
   const sonar::SonarUpdater* sonar() const { return sonar_.get(); }
   const TimingStats& sonar_timing() const { return sonar_ms_; }
+  // The sonar's parts (thread CPU time per scan: preprocessing and surface features, keyframe
+  // association and RANSAC, residuals and update); their sum is inside sonar_timing().
+  const TimingStats& sonar_features_timing() const { return sonar_features_ms_; }
+  const TimingStats& sonar_association_timing() const { return sonar_association_ms_; }
+  const TimingStats& sonar_update_timing() const { return sonar_update_ms_; }
   map::Mapper* mapper() { return mapper_.get(); }
   const SystemConfig& config() const { return config_; }
   const RigCalibration& rig() const { return rig_; }
@@ -86,6 +91,7 @@ class System {
   SystemCounts counts_;
   std::vector<std::string> warnings_;
   TimingStats imu_ms_, map_ms_, sonar_ms_, calib_ms_;
+  TimingStats sonar_features_ms_, sonar_association_ms_, sonar_update_ms_;
 };
 
 }  // namespace viso
