@@ -42,6 +42,7 @@ frontend:  # stereo visual front-end
   clahe_tiles_x: 8  # CLAHE tiles across
   clahe_tiles_y: 6  # CLAHE tiles down
   clahe_for_tracking: true  # track on the CLAHE images (false: detect only)
+  clahe_shared_maps: true  # equalise the right image with the left image's CLAHE maps
   grid_cols: 8  # detection grid columns
   grid_rows: 5  # detection grid rows
   max_features: 150  # features tracked at most

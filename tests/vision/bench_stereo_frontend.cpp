@@ -98,6 +98,10 @@ TEST_CASE("benchmark: stereo front-end time per 752x480 frame on one core", "[.]
   fine.stereo_fine_first = true;
   run("continuing stereo matches at full resolution first (stereo_fine_first: true)", fine);
   run("defaults again", defaults);
+  StereoFrontendParams own_maps = defaults;
+  own_maps.clahe_shared_maps = false;  // the default until 2026-12-17
+  run("CLAHE maps of each image (clahe_shared_maps: false)", own_maps);
+  run("defaults again", defaults);
   StereoFrontendParams detect_only = defaults;
   detect_only.clahe_for_tracking = false;
   run("CLAHE for detection only (clahe_for_tracking: false)", detect_only);

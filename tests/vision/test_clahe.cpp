@@ -78,3 +78,39 @@ TEST_CASE("CLAHE in place, and what it refuses", "[vision][clahe]") {
   CHECK_THROWS_AS(Clahe(0.0, 8, 6), std::invalid_argument);
   CHECK_THROWS_AS(Clahe(2.0, 0, 6), std::invalid_argument);
 }
+
+TEST_CASE("CLAHE with the tile maps of another image", "[vision][clahe]") {
+  for (const cv::Size size : {cv::Size(752, 480), cv::Size(751, 479)}) {  // tiles divide it or not
+    const cv::Mat a = lamp_scene(size.width, size.height, 120.0, 7);
+    // b: a with its right half replaced by a darker scene, so that those tiles' histograms differ.
+    cv::Mat b = a.clone();
+    const cv::Rect right(size.width / 2, 0, size.width - size.width / 2, size.height);
+    lamp_scene(size.width, size.height, 50.0, 8)(right).copyTo(b(right));
+    Clahe clahe(2.0, 8, 6);
+    cv::Mat a_eq, a_again, b_shared, b_own;
+    clahe.apply(a, &a_eq);
+    clahe.apply_same_maps(a, &a_again);
+    CHECK(cv::norm(a_again, a_eq, cv::NORM_INF) == 0.0);  // the same maps: the same image
+    clahe.apply_same_maps(b, &b_shared);
+    // The mapping is a's at every pixel: where b equals a, so does the output.
+    const cv::Mat same = (a == b);
+    cv::Mat d;
+    cv::absdiff(b_shared, a_eq, d);
+    double max_where_same = 0.0;
+    cv::minMaxLoc(d, nullptr, &max_where_same, nullptr, nullptr, same);
+    CHECK(max_where_same == 0.0);
+    // b's own maps differ (its right half is darker): a real difference, not a copy of apply().
+    Clahe(2.0, 8, 6).apply(b, &b_own);
+    CHECK(cv::norm(b_own(right), b_shared(right), cv::NORM_L1) / right.area() > 1.0);
+    cv::Mat in_place = b.clone();
+    clahe.apply_same_maps(in_place, &in_place);
+    CHECK(cv::norm(in_place, b_shared, cv::NORM_INF) == 0.0);
+  }
+  Clahe fresh(2.0, 8, 6);
+  cv::Mat out;
+  const cv::Mat img = lamp_scene(320, 240, 90.0, 9);
+  CHECK_THROWS_AS(fresh.apply_same_maps(img, &out), std::invalid_argument);  // no maps yet
+  fresh.apply(img, &out);
+  CHECK_THROWS_AS(fresh.apply_same_maps(lamp_scene(322, 240, 90.0, 9), &out), std::invalid_argument);
+  CHECK_THROWS_AS(fresh.apply_same_maps(cv::Mat(), &out), std::invalid_argument);
+}

@@ -92,7 +92,7 @@ void StereoFrontend::reset() {
 }
 
 void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool clahe,
-                                cv::Mat* grey) {
+                                cv::Mat* grey, bool same_maps) {
   const CameraIntrinsics& cam = rig_.cam0();
   const std::string what = path.empty() ? std::string("stereo frame image") : path;
   if (in.empty()) throw InputError(what + ": image is missing or empty");
@@ -107,7 +107,8 @@ void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool
     cv::cvtColor(in, grey_tmp_, in.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
     g = &grey_tmp_;
   }
-  if (clahe) clahe_.apply(*g, grey);
+  if (clahe && same_maps) clahe_.apply_same_maps(*g, grey);
+  else if (clahe) clahe_.apply(*g, grey);
   else g->copyTo(*grey);
 }
 
@@ -135,7 +136,9 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   auto t0 = Clock::now();
   const bool clahe = p_.use_clahe && p_.clahe_for_tracking;
   preprocess(frame.left, frame.left_path, clahe, &cur_left_);  // throws before any state changes
-  preprocess(frame.right, frame.right_path, clahe, &cur_right_);
+  // The left image's tile maps for the right one too (clahe_shared_maps): a point seen by both
+  // eyes gets the same grey-level mapping, up to the maps' change over its disparity.
+  preprocess(frame.right, frame.right_path, clahe, &cur_right_, p_.clahe_shared_maps);
   db_.begin_frame();
   cv::buildOpticalFlowPyramid(cur_left_, cur_pyr_, win_, p_.klt_levels, true);
   cv::buildOpticalFlowPyramid(cur_right_, right_pyr_, win_, p_.klt_levels, p_.stereo_fb_check);

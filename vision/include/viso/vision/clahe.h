@@ -27,12 +27,19 @@ class Clahe {
   // out = CLAHE(in); in must be 8-bit single-channel (std::invalid_argument otherwise) and
   // at least tiles_x x tiles_y pixels. out may be the same cv::Mat as in.
   void apply(const cv::Mat& in, cv::Mat* out);
+  // out = in mapped with the tile maps of the last apply(), whose image must have had the same
+  // size (std::invalid_argument otherwise): a second view of the scene (the right camera) gets
+  // the same grey-level mapping as the first, without computing its histograms.
+  void apply_same_maps(const cv::Mat& in, cv::Mat* out);
 
  private:
   void tile_maps(const cv::Mat& src, int tile_w, int tile_h);
+  // Bilinear blend of the four tile maps around each pixel (src must not alias out).
+  void remap(const cv::Mat& src, cv::Mat* out, int tile_w, int tile_h);
 
   double clip_limit_;
   int tiles_x_, tiles_y_;
+  int maps_cols_ = -1, maps_rows_ = -1;  // size of the image maps_ was made for
   cv::Mat padded_, copy_;
   std::vector<std::uint8_t> maps_;     // tiles_y x tiles_x x 256 grey-level maps
   std::vector<std::uint32_t> packed_;  // (tiles_x + 1) x 256 packed maps of the current band

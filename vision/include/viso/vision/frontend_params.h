@@ -16,6 +16,10 @@ struct StereoFrontendParams {
   // images is what keeps the vision usable in dark water (60 s tank_dark VIO: 0.85 % of distance
   // without, 0.48 % with; tank_normal and lake unchanged within 0.002 %).
   bool clahe_for_tracking = true;
+  // true: the right image is equalised with the left image's tile maps, so that a point seen by
+  // both eyes gets the same grey-level mapping (independent maps differ where the two views'
+  // tiles hold different content), and the right image's histograms are not computed.
+  bool clahe_shared_maps = true;
 
   // Grid-bucketed FAST detection: at most ceil(max_features / cells) features per cell.
   int grid_cols = 8;
@@ -93,6 +97,7 @@ struct StereoFrontendParams {
     v("clahe_tiles_x", clahe_tiles_x, "CLAHE tiles across");
     v("clahe_tiles_y", clahe_tiles_y, "CLAHE tiles down");
     v("clahe_for_tracking", clahe_for_tracking, "track on the CLAHE images (false: detect only)");
+    v("clahe_shared_maps", clahe_shared_maps, "equalise the right image with the left image's CLAHE maps");
     v("grid_cols", grid_cols, "detection grid columns");
     v("grid_rows", grid_rows, "detection grid rows");
     v("max_features", max_features, "features tracked at most");
