@@ -129,6 +129,7 @@ sonar:  # sonar front-end and updater (paper III-C)
     max_prior_translation_m: 0.5  # largest accepted distance from the prior [m]
     max_prior_rotation_rad: 0.15  # largest accepted rotation from the prior [rad]
     max_current_features: 0  # current-scan features matched at most, evenly spread (0: all)
+    single_pass_max_sigma_m: 0.04  # one association pass when the prior's sigma is below this [m] (0: always two)
     ransac:  # outlier rejection
       inlier_chi2: 11.34  # Mahalanobis inlier threshold (3 dof)
       min_sigma_m: 0.02  # floor of the per-axis inlier uncertainty [m]

@@ -1,6 +1,7 @@
 #include "viso/sonar/sonar_updater.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "stage_clock.h"
 
@@ -19,6 +20,22 @@ void SonarUpdater::attach(filter::Filter& f) {
   P.diagonal() << Vec3::Constant(p_.extrinsic_sigma_rad * p_.extrinsic_sigma_rad),
       Vec3::Constant(p_.extrinsic_sigma_m * p_.extrinsic_sigma_m);
   ext_ = f.add_block(std::make_unique<filter::PoseBlock>("T_ISo", T_ISo_fixed_), P);
+}
+
+double SonarUpdater::prior_sigma_m(const filter::Filter& f, const filter::CloneBlock& key,
+                                   const filter::CloneBlock& cur, double range_m) const {
+  if (!(p_.match.single_pass_max_sigma_m > 0.0)) return -1.0;  // not asked for
+  // Covariance of the clones' relative error [dtheta_cur - dtheta_key, dp_cur - dp_key] (world
+  // frame, error_state.h). A feature at range r moves by about dp + dtheta x r: take the traces
+  // and the features' RMS range, plus the sonar's lever arm.
+  const Eigen::MatrixXd P = f.state().marginal_covariance({&cur, &key});
+  Eigen::Matrix<double, 6, 12> D;
+  D << Eigen::Matrix<double, 6, 6>::Identity(), -Eigen::Matrix<double, 6, 6>::Identity();
+  const Eigen::Matrix<double, 6, 6> C = D * P * D.transpose();
+  const double r_m = range_m + T_ISo().p.norm();
+  const double s_theta = std::sqrt(std::max(0.0, C.topLeftCorner<3, 3>().trace()));
+  const double s_p = std::sqrt(std::max(0.0, C.bottomRightCorner<3, 3>().trace()));
+  return s_p + r_m * s_theta;
 }
 
 filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& scan) {
@@ -58,12 +75,16 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
   t0 = thread_cpu_ms();
   const Pose T_ISo_now = T_ISo();
   const Pose T_WSo_i = clone->value * T_ISo_now;  // IMU-propagated prior of this scan
+  double rms_range_m = 0.0;
+  for (const SurfaceFeature& ft : feats) rms_range_m += ft.p_So.squaredNorm();
+  if (!feats.empty()) rms_range_m = std::sqrt(rms_range_m / static_cast<double>(feats.size()));
   std::vector<SonarPairObservation> pairs;
   int inliers_newest = 0, used_newest = 0;
   for (const auto& kf : keyframes_.all()) {
     const filter::CloneBlock* ck = f.clone_at(kGroup, static_cast<TimeNs>(kf.clone_id));
     const Pose T_WSo_k = ck->value * T_ISo_now;
-    const KeyframeMatch m = match_to_keyframe(feats, T_WSo_k.inverse() * T_WSo_i, kf, p_.match);
+    const KeyframeMatch m =
+        match_to_keyframe(feats, T_WSo_k.inverse() * T_WSo_i, kf, p_.match, prior_sigma_m(f, *ck, *clone, rms_range_m));
     if (!m.ok || static_cast<int>(m.inliers.size()) < p_.min_inliers) continue;
     if (&kf == keyframes_.newest()) {
       inliers_newest = static_cast<int>(m.inliers.size());

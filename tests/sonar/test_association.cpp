@@ -224,6 +224,40 @@ TEST_CASE("association + RANSAC: precision >= 95% vs ground truth", "[sonar][ass
   // A third of the pairs: the motion's error grows by about sqrt(3) over the full set's bounds.
   CHECK(rotation_angle_between(ms.T_SoK_SoI.R, T_KI_true.R) < std::sqrt(3.0) * 0.5 * M_PI / 180);
   CHECK((ms.T_SoK_SoI.p - T_KI_true.p).norm() < std::sqrt(3.0) * 0.03);
+
+  // One pass when the caller's prior is known well enough. A VIO-like prior (5 mm, 0.1 deg: about
+  // 1 cm at these ranges), told to be 1.5 cm: the second radius alone finds as many true pairs
+  // and the motion is as good. Unknown or larger sigmas, or the option off, keep both passes.
+  // (With the 4 cm, 0.7 deg prior above, 6-7 cm at 5 m, one pass would settle 5 cm from the
+  // truth: the voxel means of a plane pair up by proximity, so a prior that is off by a good
+  // part of the voxel picks neighbours that pull the motion towards it.)
+  const Pose T_KI_vio = Pose(so3_exp(Vec3(0.001, -0.0015, 0.001)), Vec3(0.005, -0.006, 0.004)) * T_KI_true;
+  MatchParams one;
+  one.single_pass_max_sigma_m = 0.02;
+  CHECK(match_to_keyframe(fi, T_KI_vio, kf, one).passes == 2);        // sigma unknown
+  CHECK(match_to_keyframe(fi, T_KI_vio, kf, one, 0.03).passes == 2);  // above the limit
+  MatchParams two;
+  two.single_pass_max_sigma_m = 0.0;
+  CHECK(match_to_keyframe(fi, T_KI_vio, kf, two, 0.01).passes == 2);  // option off
+  const KeyframeMatch m2 = match_to_keyframe(fi, T_KI_vio, kf, two);
+  const KeyframeMatch m1 = match_to_keyframe(fi, T_KI_vio, kf, one, 0.015);
+  REQUIRE(m1.ok);
+  REQUIRE(m2.ok);
+  CHECK(m1.passes == 1);
+  int true_1 = 0, true_2 = 0;
+  for (const auto& c : m1.inliers) true_1 += is_true(sc, T_WK, T_WI, fk[c.key], fi[c.cur], 0.25);
+  for (const auto& c : m2.inliers) true_2 += is_true(sc, T_WK, T_WI, fk[c.key], fi[c.cur], 0.25);
+  INFO("one pass: " << m1.inliers.size() << " inliers, " << true_1 << " true; two passes " << true_2);
+  CHECK(static_cast<double>(true_1) / m1.inliers.size() >= 0.95);
+  CHECK(true_1 >= 0.95 * true_2);
+  CHECK(rotation_angle_between(m1.T_SoK_SoI.R, T_KI_true.R) < 0.5 * M_PI / 180);
+  CHECK((m1.T_SoK_SoI.p - T_KI_true.p).norm() < 0.03);
+  // A prior 0.6 m off, wrongly claimed to be good: the one pass finds no consistent motion near
+  // it, and the match is refused rather than accepted far from the prior.
+  const Pose T_bad = Pose(Mat3::Identity(), Vec3(0.6, 0.0, 0.0)) * T_KI_true;
+  const KeyframeMatch mb = match_to_keyframe(fi, T_bad, kf, one, 0.01);
+  if (mb.ok) CHECK((mb.T_SoK_SoI.p - T_bad.p).norm() <= one.max_prior_translation_m);
+  CHECK_FALSE((mb.ok && (mb.T_SoK_SoI.p - T_KI_true.p).norm() < 0.03));
 }
 
 TEST_CASE("RANSAC refuses when there is no consensus", "[sonar][ransac]") {

@@ -20,6 +20,14 @@ struct MatchParams {
   // (0: all). The updater keeps at most a few hundred rows per keyframe, so matching every
   // feature mostly costs time: the k-d tree searches and the RANSAC scoring grow with it.
   int max_current_features = 0;
+  // One association pass, at refine_radius_m around the prior, when the caller's sigma of the
+  // prior's displacement of the features is at most this [m] (0: two passes always). The first
+  // pass and its RANSAC only locate the motion for the second, and a rigid fit of voxel means is
+  // coarse: with a camera, its motion differs from the filter's prior by 6 cm at 5 m (median,
+  // 60 s tank_dark) while the filter puts the prior's sigma at 3 cm. 60 s VISO, 11 sequences:
+  // summed error 0.82 -> 0.75 % (tank_dark 0.141 -> 0.079 %), association 3.7 -> 2.0 ms per scan;
+  // SIO level; with 0.08 worse (SIO tank_normal 0.31 -> 0.57 %).
+  double single_pass_max_sigma_m = 0.04;
   RansacParams ransac;
   template <class V>
   void visit(V& v) {
@@ -28,6 +36,7 @@ struct MatchParams {
     v("max_prior_translation_m", max_prior_translation_m, "largest accepted distance from the prior [m]");
     v("max_prior_rotation_rad", max_prior_rotation_rad, "largest accepted rotation from the prior [rad]");
     v("max_current_features", max_current_features, "current-scan features matched at most, evenly spread (0: all)");
+    v("single_pass_max_sigma_m", single_pass_max_sigma_m, "one association pass when the prior's sigma is below this [m] (0: always two)");
     v.section("ransac", ransac, "outlier rejection");
   }
 };
@@ -39,9 +48,13 @@ struct KeyframeMatch {
   int candidates = 0;                    // associations of the first pass
   int rejected = 0;                      // associations of the final pass rejected by RANSAC
   int current_used = 0;                  // current features taken into the matching
+  int passes = 0;                        // association passes run (1 or 2; 0 if refused early)
 };
 
+// prior_sigma_m: the 1-sigma displacement of the current features that the prior's uncertainty
+// implies (negative: unknown), for MatchParams::single_pass_max_sigma_m.
 KeyframeMatch match_to_keyframe(const std::vector<SurfaceFeature>& current, const Pose& T_SoK_SoI_prior,
-                                const SonarKeyframe& keyframe, const MatchParams& params);
+                                const SonarKeyframe& keyframe, const MatchParams& params,
+                                double prior_sigma_m = -1.0);
 
 }  // namespace viso::sonar

@@ -142,6 +142,11 @@ class SonarUpdater : public filter::UpdaterFor<SonarScan> {
   static constexpr const char* kGroup = "sonar";
 
  private:
+  // 1-sigma displacement of features at range_m that the relative uncertainty of the two clones
+  // implies (MatchParams::single_pass_max_sigma_m); -1 when that option is off.
+  double prior_sigma_m(const filter::Filter& f, const filter::CloneBlock& key, const filter::CloneBlock& cur,
+                       double range_m) const;
+
   SonarUpdaterParams p_;
   Pose T_ISo_fixed_;
   filter::PoseBlock* ext_ = nullptr;
