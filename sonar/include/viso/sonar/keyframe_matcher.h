@@ -2,6 +2,8 @@
 // Scan-to-keyframe matching: association with the motion prior (III-C.2), RANSAC outlier
 // rejection (III-C.3), then a second association with the RANSAC motion and a smaller radius
 // (the prior's error no longer pulls matches to neighbouring voxels), checked by RANSAC again.
+// Where the caller knows the prior to a few cm (a filter with a camera), the second association
+// runs around the prior itself and the first pass is skipped (single_pass_max_sigma_m).
 // The result's inliers are what the residuals (III-C.4) are built on.
 #include <vector>
 
@@ -45,7 +47,7 @@ struct KeyframeMatch {
   bool ok = false;
   Pose T_SoK_SoI;                        // RANSAC motion of the current frame in the keyframe
   std::vector<Correspondence> inliers;
-  int candidates = 0;                    // associations of the first pass
+  int candidates = 0;                    // associations of the first pass (of the only one)
   int rejected = 0;                      // associations of the final pass rejected by RANSAC
   int current_used = 0;                  // current features taken into the matching
   int passes = 0;                        // association passes run (1 or 2; 0 if refused early)
