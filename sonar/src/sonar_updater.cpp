@@ -75,9 +75,11 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
   t0 = thread_cpu_ms();
   const Pose T_ISo_now = T_ISo();
   const Pose T_WSo_i = clone->value * T_ISo_now;  // IMU-propagated prior of this scan
-  double rms_range_m = 0.0;
-  for (const SurfaceFeature& ft : feats) rms_range_m += ft.p_So.squaredNorm();
-  if (!feats.empty()) rms_range_m = std::sqrt(rms_range_m / static_cast<double>(feats.size()));
+  double rms_range_m = 0.0;  // of the features, for prior_sigma_m (only when it is asked for)
+  if (p_.match.single_pass_max_sigma_m > 0.0 && !feats.empty()) {
+    for (const SurfaceFeature& ft : feats) rms_range_m += ft.p_So.squaredNorm();
+    rms_range_m = std::sqrt(rms_range_m / static_cast<double>(feats.size()));
+  }
   std::vector<SonarPairObservation> pairs;
   int inliers_newest = 0, used_newest = 0;
   for (const auto& kf : keyframes_.all()) {

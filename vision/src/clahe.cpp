@@ -81,16 +81,19 @@ void Clahe::tile_maps(const cv::Mat& src, int tile_w, int tile_h) {
   }
 }
 
-void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
+const cv::Mat& Clahe::checked_source(const cv::Mat& in, const cv::Mat* out) {
   if (in.empty() || in.type() != CV_8UC1)
     throw std::invalid_argument("CLAHE: expected a non-empty 8-bit single-channel image");
+  if (out->data != in.data) return in;
+  in.copyTo(copy_);  // in place: keep the input
+  return copy_;
+}
+
+void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
+  const cv::Mat& src_img = checked_source(in, out);
   if (in.cols < tiles_x_ || in.rows < tiles_y_)
     throw std::invalid_argument("CLAHE: image smaller than the tile grid");
-  const cv::Mat* src = &in;
-  if (out->data == in.data) {  // in place: keep the input
-    in.copyTo(copy_);
-    src = &copy_;
-  }
+  const cv::Mat* src = &src_img;
   const int W = src->cols, H = src->rows;
   // Histograms over the image padded (by reflection) to a whole number of tiles, as cv::CLAHE.
   const cv::Mat* hist_src = src;
@@ -101,30 +104,22 @@ void Clahe::apply(const cv::Mat& in, cv::Mat* out) {
   }
   const int tile_w = hist_src->cols / tiles_x_, tile_h = hist_src->rows / tiles_y_;
   tile_maps(*hist_src, tile_w, tile_h);
-  maps_cols_ = W;
-  maps_rows_ = H;
-  remap(*src, out, tile_w, tile_h);
+  maps_size_ = cv::Size(W, H);
+  maps_tile_ = cv::Size(tile_w, tile_h);
+  remap(*src, out);
 }
 
 void Clahe::apply_same_maps(const cv::Mat& in, cv::Mat* out) {
-  if (in.empty() || in.type() != CV_8UC1)
-    throw std::invalid_argument("CLAHE: expected a non-empty 8-bit single-channel image");
-  if (in.cols != maps_cols_ || in.rows != maps_rows_)
+  const cv::Mat& src = checked_source(in, out);
+  if (in.size() != maps_size_)
     throw std::invalid_argument("CLAHE: no tile maps for an image of this size (apply() one first)");
-  const cv::Mat* src = &in;
-  if (out->data == in.data) {
-    in.copyTo(copy_);
-    src = &copy_;
-  }
-  const int W = src->cols, H = src->rows;
-  const int tile_w = (W + (tiles_x_ - W % tiles_x_) % tiles_x_) / tiles_x_;
-  const int tile_h = (H + (tiles_y_ - H % tiles_y_) % tiles_y_) / tiles_y_;
-  remap(*src, out, tile_w, tile_h);
+  remap(src, out);
 }
 
-void Clahe::remap(const cv::Mat& in, cv::Mat* out, int tile_w, int tile_h) {
+void Clahe::remap(const cv::Mat& in, cv::Mat* out) {
   const cv::Mat* src = &in;
   const int W = src->cols, H = src->rows;
+  const int tile_w = maps_tile_.width, tile_h = maps_tile_.height;
 
   // Columns: pair index s = floor f + 1 in [0, tiles_x] (tile columns max(s-1,0), min(s,tx-1));
   // span_end_[s] is one past the last column of pair s (columns are in pair order).

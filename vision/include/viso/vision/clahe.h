@@ -33,13 +33,17 @@ class Clahe {
   void apply_same_maps(const cv::Mat& in, cv::Mat* out);
 
  private:
+  // in, checked (8-bit single-channel, non-empty: std::invalid_argument otherwise), or a copy
+  // of it when out aliases it.
+  const cv::Mat& checked_source(const cv::Mat& in, const cv::Mat* out);
   void tile_maps(const cv::Mat& src, int tile_w, int tile_h);
   // Bilinear blend of the four tile maps around each pixel (src must not alias out).
-  void remap(const cv::Mat& src, cv::Mat* out, int tile_w, int tile_h);
+  void remap(const cv::Mat& src, cv::Mat* out);
 
   double clip_limit_;
   int tiles_x_, tiles_y_;
-  int maps_cols_ = -1, maps_rows_ = -1;  // size of the image maps_ was made for
+  cv::Size maps_size_{-1, -1};  // the image maps_ was made for, and its tile size
+  cv::Size maps_tile_{0, 0};
   cv::Mat padded_, copy_;
   std::vector<std::uint8_t> maps_;     // tiles_y x tiles_x x 256 grey-level maps
   std::vector<std::uint32_t> packed_;  // (tiles_x + 1) x 256 packed maps of the current band
