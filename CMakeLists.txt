@@ -11,6 +11,21 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# The estimator's matrix algebra (Eigen) and its pixel loops vectorise with the build machine's
+# instruction set (AVX2/FMA where it has them). Eigen's alignment stays at 16 bytes, the one that
+# Debian's PCL and OpenCV were built with, so Eigen objects keep one layout across those
+# libraries. Binaries then run only on CPUs like the build machine's: -DVISO_NATIVE=OFF for
+# portable ones.
+option(VISO_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+if(VISO_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native VISO_HAS_MARCH_NATIVE)
+  if(VISO_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  endif()
+endif()
+add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16)
+
 option(VISO_BUILD_TESTS "Build the Catch2 tests" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -102,7 +102,8 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
         Hc.block(0, col_k, 3, 6) = q.d_E_d_Tk;
         Hc.block(0, col_i, 3, 6) = q.d_E_d_Ti;
         if (ext) Hc.block(0, col_e, 3, 6) = q.d_E_d_TISo;
-        r = opt.use_fej ? Vec3(-point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi).E) : Vec3(-q.E);
+        const Vec3 E = opt.use_fej ? Vec3(point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi).E) : Vec3(q.E);
+        for (int k = 0; k < 3; ++k) r(k) = -E(k);  // (an element loop: no 4-wide loads from a Vec3)
         R = q.cov + floor2 * Eigen::Matrix3d::Identity();
       }
       Eigen::MatrixXd Js(dim, k_sh);  // J_j Sigma^1/2
