@@ -134,7 +134,10 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     }
     const Eigen::Vector3d mean_nb = s1 / count;
     const Eigen::Matrix3d cov_nb = s2 / count - mean_nb * mean_nb.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov_nb);
+    // Closed-form 3x3 eigen-decomposition (the iterative QR was a twentieth of the sonar
+    // front-end); scaled by the largest entry, so its precision does not depend on the units.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect(cov_nb);
     const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);  // ascending: l3, l2, l1
     if (!(ev(2) > 0.0)) continue;
     const double planarity = (ev(1) - ev(0)) / ev(2);

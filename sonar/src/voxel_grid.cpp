@@ -7,7 +7,14 @@ namespace viso::sonar {
 namespace {
 
 constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // pack() uses 63 bits: never a key
-std::uint64_t slot_of(std::uint64_t key) { return (key * 0x9E3779B97F4A7C15ull) >> 20; }  // mixed
+// Fibonacci hashing: the top bits of key * 2^64 / golden ratio. (Low or middle bits would not
+// do: keys that differ in x only differ in the product's bits 42 and up.)
+std::uint64_t slot_of(std::uint64_t key, int shift) { return (key * 0x9E3779B97F4A7C15ull) >> shift; }
+int shift_for(std::uint64_t capacity) {  // capacity a power of two
+  int bits = 0;
+  while ((std::uint64_t{1} << bits) < capacity) ++bits;
+  return 64 - bits;
+}
 
 }  // namespace
 
@@ -33,6 +40,7 @@ VoxelGrid::VoxelGrid(const std::vector<Eigen::Vector3f>& points, double voxel_m)
   std::size_t capacity = 16;
   while (capacity < 2 * n) capacity *= 2;
   mask_ = capacity - 1;
+  shift_ = shift_for(capacity);
   slot_key_.assign(capacity, kEmpty);
   slot_cell_.assign(capacity, -1);
   std::vector<std::uint32_t> cell_of(n);  // first-seen voxel number of each point
@@ -40,7 +48,7 @@ VoxelGrid::VoxelGrid(const std::vector<Eigen::Vector3f>& points, double voxel_m)
   std::vector<std::uint32_t> count;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint64_t key = pack(key_of(points[i]));
-    std::uint64_t s = slot_of(key) & mask_;
+    std::uint64_t s = slot_of(key, shift_);
     while (slot_key_[s] != kEmpty && slot_key_[s] != key) s = (s + 1) & mask_;
     if (slot_key_[s] == kEmpty) {
       slot_key_[s] = key;
@@ -65,15 +73,27 @@ VoxelGrid::VoxelGrid(const std::vector<Eigen::Vector3f>& points, double voxel_m)
     cells_[r].begin = cells_[r].end = begin;  // end advances in the scatter, to begin + count
     begin += count[c];
   }
-  for (std::size_t s = 0; s < capacity; ++s)
-    if (slot_cell_[s] >= 0) slot_cell_[s] = static_cast<int>(rank[slot_cell_[s]]);
   order_.resize(n);
   for (std::size_t i = 0; i < n; ++i) order_[cells_[rank[cell_of[i]]].end++] = static_cast<std::uint32_t>(i);
+  // The lookups (27 per voxel in a feature pass) go to a table sized for the voxels, not the
+  // points: a few voxels per hundred points, so it stays in cache.
+  capacity = 16;
+  while (capacity < 2 * cells_.size()) capacity *= 2;
+  mask_ = capacity - 1;
+  shift_ = shift_for(capacity);
+  slot_key_.assign(capacity, kEmpty);
+  slot_cell_.assign(capacity, -1);
+  for (std::size_t c = 0; c < seen.size(); ++c) {
+    std::uint64_t s = slot_of(seen[c].first, shift_);
+    while (slot_key_[s] != kEmpty) s = (s + 1) & mask_;
+    slot_key_[s] = seen[c].first;
+    slot_cell_[s] = static_cast<int>(rank[c]);
+  }
 }
 
 int VoxelGrid::find(const Eigen::Vector3i& key) const {
   const std::uint64_t k = pack(key);
-  for (std::uint64_t s = slot_of(k) & mask_;; s = (s + 1) & mask_) {
+  for (std::uint64_t s = slot_of(k, shift_);; s = (s + 1) & mask_) {
     if (slot_key_[s] == k) return slot_cell_[s];
     if (slot_key_[s] == kEmpty) return -1;
   }

@@ -37,6 +37,7 @@ class VoxelGrid {
   std::vector<std::uint64_t> slot_key_;  // kEmpty or a packed key
   std::vector<int> slot_cell_;
   std::uint64_t mask_ = 0;
+  int shift_ = 64;  // slot = top bits of the mixed key
 };
 
 }  // namespace viso::sonar
