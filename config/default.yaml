@@ -3,7 +3,8 @@ run:  # what runs
   mode: "viso"  # viso (camera + IMU + sonar), vio (camera + IMU) or sio (sonar + IMU)
   build_map: true  # build the colour octree and mesh from the sonar scans
   realtime: false  # pace the replay at sensor time
-  decode_ahead_frames: 8  # stereo pairs decoded ahead on a second thread (0: in line)
+  decode_ahead_frames: 8  # stereo pairs decoded ahead on worker threads (0: in line)
+  decode_threads: 2  # worker threads decoding the stereo pairs ahead
 filter:  # MSCKF core: IMU propagation, initialisation, zero-velocity updates
   gravity_mps2: 9.81  # gravity magnitude, m/s^2
   use_fej: true  # first-estimate Jacobians (observability-consistent)

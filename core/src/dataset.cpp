@@ -2,13 +2,14 @@
 
 #include <algorithm>
 #include <condition_variable>
-#include <deque>
+#include <map>
 #include <filesystem>
 #include <mutex>
 #include <thread>
 #include <fstream>
 #include <iomanip>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "viso/core/csv.h"
 #include "viso/core/pcd.h"
@@ -251,10 +252,19 @@ DatasetReader::StereoPaths DatasetReader::stereo_paths(size_t cam0_row) const {
 
 namespace {
 
-cv::Mat decode_image(const std::string& path, int flag) {
+// The file's own pixels (IMREAD_UNCHANGED); grey: colour converted as cv::cvtColor does (the
+// front-end's own conversion, so that grey and colour reads give the same estimate; libpng's
+// grey decoding rounds differently).
+cv::Mat decode_image(const std::string& path, bool grey) {
   if (path.empty()) return {};
   try {
-    return cv::imread(path, flag);
+    cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+    if (grey && img.depth() == CV_8U && (img.channels() == 3 || img.channels() == 4)) {
+      cv::Mat g;
+      cv::cvtColor(img, g, img.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+      return g;
+    }
+    return img;
   } catch (const cv::Exception&) {
     return {};  // reported as unreadable by the caller
   }
@@ -262,20 +272,23 @@ cv::Mat decode_image(const std::string& path, int flag) {
 
 }  // namespace
 
-// Decodes the stereo pairs of cam0 rows first, first + 1, ... on one worker thread, at most
-// `ahead` pairs before the consumer. Rows are consumed in order, so a FIFO pairs them up.
+// Decodes the stereo pairs of cam0 rows first, first + 1, ... on `threads` worker threads, at
+// most `ahead` rows past the one the consumer asked for last. Workers claim rows in order, so a
+// row the consumer asks for is always claimed; finished pairs wait in a map keyed by row.
 class DatasetReader::Decoder {
  public:
-  Decoder(const DatasetReader& reader, size_t first, int ahead, int flag)
-      : reader_(reader), ahead_(static_cast<size_t>(ahead)), flag_(flag),
-        thread_([this, first] { loop(first); }) {}
+  Decoder(const DatasetReader& reader, size_t first, int ahead, int threads, bool grey)
+      : reader_(reader), ahead_(static_cast<size_t>(std::max(ahead, 1))), grey_(grey), next_row_(first),
+        wanted_(first) {
+    for (int k = 0; k < std::max(threads, 1); ++k) threads_.emplace_back([this] { loop(); });
+  }
   ~Decoder() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stop_ = true;
     }
     changed_.notify_all();
-    thread_.join();
+    for (std::thread& t : threads_) t.join();
   }
   Decoder(const Decoder&) = delete;
   Decoder& operator=(const Decoder&) = delete;
@@ -283,41 +296,40 @@ class DatasetReader::Decoder {
   // The decoded pair of cam0 row i (rows before i that were skipped unread are dropped).
   void take(size_t i, cv::Mat* left, cv::Mat* right) {
     std::unique_lock<std::mutex> lock(mutex_);
-    for (;;) {
-      while (!ready_.empty() && ready_.front().row < i) ready_.pop_front();
-      if (!ready_.empty()) break;
-      changed_.notify_all();  // room for the worker, which may wait on a full queue
-      changed_.wait(lock);
-    }
-    *left = std::move(ready_.front().left);
-    *right = std::move(ready_.front().right);
-    ready_.pop_front();
+    wanted_ = std::max(wanted_, i);
+    ready_.erase(ready_.begin(), ready_.lower_bound(i));
+    changed_.notify_all();  // room for the workers, which may wait on a full window
+    changed_.wait(lock, [&] { return ready_.count(i) > 0; });
+    auto it = ready_.find(i);
+    *left = std::move(it->second.first);
+    *right = std::move(it->second.second);
+    ready_.erase(it);
+    wanted_ = i + 1;
     lock.unlock();
     changed_.notify_all();
   }
 
  private:
-  struct Pair {
-    size_t row;
-    cv::Mat left, right;
-  };
-  void loop(size_t first) {
-    for (size_t i = first; i < reader_.cam0_rows_.size(); ++i) {
+  void loop() {
+    const size_t rows = reader_.cam0_rows_.size();
+    for (;;) {
+      size_t i;
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        changed_.wait(lock, [this] { return stop_ || ready_.size() < ahead_; });
-        if (stop_) return;
+        changed_.wait(lock, [this, rows] { return stop_ || next_row_ >= rows || next_row_ < wanted_ + ahead_; });
+        if (stop_ || next_row_ >= rows) return;
+        i = next_row_++;
       }
       const StereoPaths p = reader_.stereo_paths(i);
-      Pair pair{i, {}, {}};
+      std::pair<cv::Mat, cv::Mat> pair;
       std::error_code ec;
       if (!p.right_missing && fs::exists(p.left, ec) && (p.right.empty() || fs::exists(p.right, ec))) {
-        pair.left = decode_image(p.left, flag_);
-        pair.right = decode_image(p.right, flag_);
+        pair.first = decode_image(p.left, grey_);
+        pair.second = decode_image(p.right, grey_);
       }
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        ready_.push_back(std::move(pair));
+        if (i >= wanted_) ready_.emplace(i, std::move(pair));  // else the consumer skipped it
       }
       changed_.notify_all();
     }
@@ -325,12 +337,14 @@ class DatasetReader::Decoder {
 
   const DatasetReader& reader_;
   const size_t ahead_;
-  const int flag_;
+  const bool grey_;
   std::mutex mutex_;
   std::condition_variable changed_;
-  std::deque<Pair> ready_;
+  std::map<size_t, std::pair<cv::Mat, cv::Mat>> ready_;
+  size_t next_row_;  // the next row a worker claims
+  size_t wanted_;    // the row the consumer takes next (at least)
   bool stop_ = false;
-  std::thread thread_;  // last: starts once the members above exist
+  std::vector<std::thread> threads_;  // last: they start once the members above exist
 };
 
 DatasetReader::~DatasetReader() = default;
@@ -356,13 +370,12 @@ bool DatasetReader::next_stereo(StereoFrame* f) {
       return false;
     }
     if (opt_.load_images) {
-      const int flag = opt_.grey_images ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED;
       if (opt_.decode_ahead_frames > 0) {
-        if (!decoder_) decoder_ = std::make_unique<Decoder>(*this, i, opt_.decode_ahead_frames, flag);
+        if (!decoder_) decoder_ = std::make_unique<Decoder>(*this, i, opt_.decode_ahead_frames, opt_.decode_threads, opt_.grey_images);
         decoder_->take(i, &f->left, &f->right);
       } else {
-        f->left = decode_image(f->left_path, flag);
-        f->right = decode_image(f->right_path, flag);
+        f->left = decode_image(f->left_path, opt_.grey_images);
+        f->right = decode_image(f->right_path, opt_.grey_images);
       }
       if (f->left.empty() || (!f->right_path.empty() && f->right.empty())) {
         emit(warn_, (f->left.empty() ? f->left_path : f->right_path) + ": image unreadable; frame skipped");

@@ -1,6 +1,7 @@
 // The streaming reader on a small EuRoC-layout folder with the quirks of real EuRoC folders
 // (DATASET.md) and with bad input of every kind the reader promises to handle.
 #include <catch2/catch.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "../common/process_temp_dir.h"
 #include <algorithm>
@@ -255,9 +256,32 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
   REQUIRE(r.ground_truth().size() == 20);
   CHECK(r.ground_truth().back().T_WI.p.x() == Approx(19.0));
   CHECK(r.rig().cam1->T_BS.p.x() == Approx(0.1));
+
+  // Grey reads (in line and ahead on two threads): cv::cvtColor of the colour image, bit for bit.
+  for (int ahead : {0, 2}) {
+    DatasetReaderOptions o;
+    o.grey_images = true;
+    o.decode_ahead_frames = ahead;
+    o.decode_threads = 2;
+    DatasetReader g(root.string(), o);
+    bool seen = false;
+    while (g.next(&m)) {
+      auto* f = std::get_if<StereoFrame>(&m);
+      if (!f) continue;
+      seen = true;
+      REQUIRE(f->left.type() == CV_8UC1);
+      REQUIRE(f->right.type() == CV_8UC1);
+      cv::Mat expect;
+      cv::cvtColor(cv::imread(f->left_path, cv::IMREAD_UNCHANGED), expect, cv::COLOR_BGR2GRAY);
+      CHECK(cv::norm(f->left, expect, cv::NORM_INF) == 0.0);
+      cv::cvtColor(cv::Mat(10, 10, CV_8UC3, cv::Scalar(4, 5, 6)), expect, cv::COLOR_BGR2GRAY);
+      CHECK(cv::norm(f->right, expect, cv::NORM_INF) == 0.0);
+    }
+    CHECK(seen);
+  }
 }
 
-TEST_CASE("decoding ahead on a worker thread gives the same measurements, warnings and counts", "[dataset]") {
+TEST_CASE("decoding ahead on worker threads gives the same measurements, warnings and counts", "[dataset]") {
   const fs::path root = make_quirky_sequence();
   // One more fault: an image file that exists but is not a PNG.
   const fs::path cam1 = root / "mav0" / "cam1" / "data";
@@ -271,10 +295,11 @@ TEST_CASE("decoding ahead on a worker thread gives the same measurements, warnin
     std::vector<std::string> items, warnings;
     long long cam_skipped = 0;
   };
-  auto read_all = [&](int ahead, size_t stop_after) {
+  auto read_all = [&](int ahead, size_t stop_after, int threads = 1) {
     Read out;
     DatasetReaderOptions o;
     o.decode_ahead_frames = ahead;
+    o.decode_threads = threads;
     DatasetReader reader(root.string(), o, [&](const std::string& w) { out.warnings.push_back(w); });
     Measurement m;
     while (out.items.size() < stop_after && reader.next(&m)) {
@@ -291,14 +316,17 @@ TEST_CASE("decoding ahead on a worker thread gives the same measurements, warnin
   bool unreadable = false;
   for (const auto& w : inline_read.warnings) unreadable = unreadable || w.find("image unreadable") != std::string::npos;
   CHECK(unreadable);
-  for (int ahead : {1, 2, 16}) {
-    const Read r = read_all(ahead, 1000);
-    CHECK(r.items == inline_read.items);
-    CHECK(r.warnings == inline_read.warnings);
-    CHECK(r.cam_skipped == inline_read.cam_skipped);
-  }
+  for (int threads : {1, 2, 3})
+    for (int ahead : {1, 2, 16}) {
+      const Read r = read_all(ahead, 1000, threads);
+      CHECK(r.items == inline_read.items);
+      CHECK(r.warnings == inline_read.warnings);
+      CHECK(r.cam_skipped == inline_read.cam_skipped);
+    }
   // Stopped after a few frames: the first items agree and the destructor does not hang.
-  const Read part = read_all(2, 30);
-  REQUIRE(part.items.size() == 30);
-  CHECK(std::equal(part.items.begin(), part.items.end(), inline_read.items.begin()));
+  for (int threads : {1, 3}) {
+    const Read part = read_all(2, 30, threads);
+    REQUIRE(part.items.size() == 30);
+    CHECK(std::equal(part.items.begin(), part.items.end(), inline_read.items.begin()));
+  }
 }

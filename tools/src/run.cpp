@@ -155,6 +155,10 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   ro.use_cameras = r.mode != "sio" || opt.config.run.build_map;
   ro.sonar_recording_loader = sonar::load_sonar_recording;
   ro.decode_ahead_frames = std::max(opt.config.run.decode_ahead_frames, 0);
+  ro.decode_threads = std::max(opt.config.run.decode_threads, 1);
+  // Colour is used only to colour the map and the calibration's overlay; otherwise the images
+  // are decoded straight to grey, as a mono camera stream would deliver them.
+  ro.grey_images = !opt.config.run.build_map && opt.config.calib.sonar_extrinsic_known;
   DatasetReader reader(opt.sequence, ro, warn);
   System sys(opt.config, reader.rig());
   Trajectory imu_traj;

@@ -4,7 +4,7 @@
 // DatasetReader streams IMU samples, stereo frames and sonar scans one at a time in timestamp
 // order across all sensors (a k-way merge). Only the small per-sensor indexes are held in memory;
 // images and scans are loaded when their measurement is returned (stereo pairs optionally a few
-// frames ahead on a worker thread: DatasetReaderOptions::decode_ahead_frames).
+// frames ahead on worker threads: DatasetReaderOptions::decode_ahead_frames, decode_threads).
 //
 // Bad input policy (each case is tested):
 //  - missing mav0/imu0 or its sensor.yaml, a missing required key, a malformed sensor.yaml: stop
@@ -50,11 +50,12 @@ struct DatasetReaderOptions {
   bool use_cameras = true;
   bool use_sonar = true;
   bool load_images = true;        // false: StereoFrame carries paths only
-  bool grey_images = false;       // load as 8-bit grey instead of the file's colour
-  // Stereo pairs decoded ahead of next() on one worker thread (0: decoded in next()). Decoding
+  bool grey_images = false;       // 8-bit colour images converted to grey (cv::cvtColor) when read
+  // Stereo pairs decoded ahead of next() on worker threads (0: decoded in next()). Decoding
   // PNGs costs more than the estimator on colour sequences; ahead, it overlaps with it. The
   // measurements, warnings and counts are the same either way.
   int decode_ahead_frames = 0;
+  int decode_threads = 1;  // worker threads decoding ahead (pairs are decoded in parallel)
   SonarRecordingLoader sonar_recording_loader;  // for sonar0/*.sonar files
 };
 

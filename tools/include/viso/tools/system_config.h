@@ -17,13 +17,15 @@ struct RunParams {
   std::string mode = "viso";   // viso | vio | sio
   bool build_map = true;       // colour octree + mesh from the sonar scans
   bool realtime = false;       // pace the replay at sensor time instead of as fast as possible
-  int decode_ahead_frames = 8;  // stereo pairs decoded ahead on a second thread (0: in line)
+  int decode_ahead_frames = 8;  // stereo pairs decoded ahead on worker threads (0: in line)
+  int decode_threads = 2;       // those worker threads (PNG decoding costs more than the estimator)
   template <class V>
   void visit(V& v) {
     v("mode", mode, "viso (camera + IMU + sonar), vio (camera + IMU) or sio (sonar + IMU)");
     v("build_map", build_map, "build the colour octree and mesh from the sonar scans");
     v("realtime", realtime, "pace the replay at sensor time");
-    v("decode_ahead_frames", decode_ahead_frames, "stereo pairs decoded ahead on a second thread (0: in line)");
+    v("decode_ahead_frames", decode_ahead_frames, "stereo pairs decoded ahead on worker threads (0: in line)");
+    v("decode_threads", decode_threads, "worker threads decoding the stereo pairs ahead");
   }
 };
 
