@@ -1,6 +1,6 @@
 // Monte-Carlo NEES and timing benchmark of the VIO filter on the feature-level synthetic world:
 //   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.95] [online_calibration=1] [first_seed=100]
-//   [max_tracks] (0: no features, the IMU propagation's own consistency)
+//   [max_tracks] (0: no features, the IMU propagation's own consistency) [tank_radius_m=7]
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
 // the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame.
 #include <algorithm>
@@ -29,15 +29,17 @@ int main(int argc, char** argv) {
     cfg.duration_s = duration;
     cfg.seed = seed0 + s;
     if (argc > 7) cfg.max_tracks = std::atoi(argv[7]);
+    if (argc > 8) cfg.tank_radius_m = std::atof(argv[8]);  // landmark distance (parallax)
     const test::SimFeatureWorld world(cfg);
     res.push_back(test::run_vio(world, fp, mp, seed0 + s));
     times.insert(times.end(), res.back().update_ms.begin(), res.back().update_ms.end());
     cpu.insert(cpu.end(), res.back().update_cpu_ms.begin(), res.back().update_cpu_ms.end());
-    std::printf("run %2d: final err p %.3f m theta %.3f deg, mean NEES p %.2f theta %.2f, td %.4f s, updates %lld gated %lld failed %lld\n",
+    std::printf("run %2d: final err p %.3f m theta %.3f deg, mean NEES p %.2f theta %.2f, td %.4f s, updates %lld, features %lld gated %lld failed %lld, zupts %d\n",
                 s, res.back().err_p_m.back(), res.back().err_theta_rad.back() * 180 / M_PI,
                 std::accumulate(res.back().nees_p.begin(), res.back().nees_p.end(), 0.0) / res.back().nees_p.size(),
                 std::accumulate(res.back().nees_theta.begin(), res.back().nees_theta.end(), 0.0) / res.back().nees_theta.size(),
-                res.back().td_est_s, res.back().stats.updates, res.back().stats.gated_out, res.back().stats.failed);
+                res.back().td_est_s, res.back().stats.updates, res.back().stats.measurements, res.back().stats.gated_out, res.back().stats.failed,
+                static_cast<int>(res.back().zupts));
   }
   std::size_t T = res[0].t_s.size();
   for (const auto& r : res) T = std::min(T, r.t_s.size());

@@ -99,6 +99,51 @@ TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") 
   CHECK((lf.H_x - lin.H_x).norm() < 1e-12);
 }
 
+TEST_CASE("FEJ visual Jacobians annihilate the unobservable directions at the first estimates",
+          "[vision][msckf][fej]") {
+  // N per clone (error [theta_W, p]): translation [0; I], yaw [g; -[p_fej]x g]; per feature:
+  // translation I, yaw -[p_F]x g; extrinsics 0. With the clones moved away from their first
+  // estimates (as updates do), H_x N + H_f N_f must stay 0 with FEJ and does not without.
+  Fixture fx(true);
+  Filter& f = *fx.f;
+  const auto clones = f.clones("cam");
+  const Vec3 p_F = clones[0]->value * Vec3(4.0, 0.5, -0.3);
+  std::vector<MsckfObservation> obs;
+  for (auto* c : clones) {
+    MsckfObservation o;
+    o.t_ns = c->t_sensor_ns;
+    const Vec3 c0 = (c->value * fx.upd->T_IC(0)).inverse() * p_F;
+    const Vec3 c1 = (c->value * fx.upd->T_IC(1)).inverse() * p_F;
+    o.xy_left = c0.head<2>() / c0.z();
+    o.has_right = true;
+    o.xy_right = c1.head<2>() / c1.z();
+    obs.push_back(o);
+  }
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  for (auto* c : clones) {  // values move, first estimates stay
+    Eigen::VectorXd d(6);
+    for (int i = 0; i < 6; ++i) d(i) = nd(rng) * (i < 3 ? 0.01 : 0.05);
+    c->boxplus(d);
+  }
+  const Vec3 g(0, 0, -9.81);
+  auto residual_of_nullspace = [&](bool use_fej) {
+    FeatureLinearization lin;
+    REQUIRE(fx.upd->linearize(f, obs, p_F, use_fej, &lin));
+    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(lin.H_x.cols(), 4);  // at the first estimates
+    for (std::size_t i = 0; i < clones.size(); ++i) {
+      N.block<3, 3>(6 * i + 3, 0).setIdentity();
+      N.block<3, 1>(6 * i, 3) = g;
+      N.block<3, 1>(6 * i + 3, 3) = -skew(clones[i]->fej.p) * g;
+    }
+    Eigen::MatrixXd N_f(3, 4);
+    N_f << Eigen::Matrix3d::Identity(), -skew(p_F) * g;
+    return (lin.H_x * N + lin.H_f * N_f).norm() / (lin.H_x.norm() * g.norm());
+  };
+  CHECK(residual_of_nullspace(true) < 1e-12);
+  CHECK(residual_of_nullspace(false) > 1e-4);
+}
+
 TEST_CASE("clone time-offset Jacobian matches the integrated pose", "[vision][msckf]") {
   Fixture fx;
   const Filter& f = *fx.f;

@@ -128,3 +128,38 @@ TEST_CASE("propagation Qd matches Monte Carlo of the noisy integrator", "[filter
     CHECK(C(i, i) == Approx(ref.Qd(i, i)).epsilon(0.15));
   }
 }
+
+TEST_CASE("FEJ propagation maps the unobservable directions at the first estimates onto the next",
+          "[filter][imu][fej]") {
+  // The four unobservable directions of VIO (global translation, yaw about gravity) at the IMU
+  // state's linearisation point: N = [theta: 0 | g; p: I | -[p]x g; v: 0 | -[v]x g; biases 0].
+  // With first-estimate Jacobians the propagation maps N at x_fej onto N at the propagated
+  // estimate, whatever the (updated) estimate is, so no update can gain information along them.
+  const auto samples = wavy_imu(41, 0.005);  // 0.2 s
+  ImuState x_fej;
+  x_fej.R_WI = so3_exp(Vec3(0.3, -0.2, 1.1));
+  x_fej.p_IinW = Vec3(1, 2, 3);
+  x_fej.v_IinW = Vec3(0.4, -0.3, 0.2);
+  x_fej.b_g = Vec3(0.01, -0.02, 0.015);
+  x_fej.b_a = Vec3(0.05, 0.1, -0.08);
+  Eigen::Matrix<double, 15, 1> upd;  // an update moved the estimate away from its first estimate
+  upd << 0.02, -0.01, 0.03, 0.05, -0.04, 0.02, 0.03, 0.02, -0.01, 1e-3, -2e-3, 1e-3, 0.01, -0.02, 0.01;
+  const ImuState x = boxplus(x_fej, upd);
+  const Vec3 g(0, 0, -9.81);
+  const ImuNoise noise;
+  auto nullspace = [&](const ImuState& s) {
+    Eigen::Matrix<double, 15, 4> N = Eigen::Matrix<double, 15, 4>::Zero();
+    N.block<3, 3>(ImuBlock::kP, 0).setIdentity();
+    N.block<3, 1>(ImuBlock::kTheta, 3) = g;
+    N.block<3, 1>(ImuBlock::kP, 3) = -skew(s.p_IinW) * g;
+    N.block<3, 1>(ImuBlock::kV, 3) = -skew(s.v_IinW) * g;
+    return N;
+  };
+  const PropagationResult r = propagate(x, x_fej, samples, g, noise, true);
+  const Eigen::Matrix<double, 15, 4> mapped = r.Phi * nullspace(x_fej), next = nullspace(r.x);
+  INFO("Phi N\n" << mapped << "\nN next\n" << next);
+  CHECK((mapped - next).norm() < 1e-9 * next.norm());
+  // Without FEJ the transition is taken at the estimate, and the yaw direction is not preserved.
+  const PropagationResult r_cur = propagate(x, x_fej, samples, g, noise, false);
+  CHECK((r_cur.Phi * nullspace(x_fej) - next).norm() > 1e-3 * next.norm());
+}
