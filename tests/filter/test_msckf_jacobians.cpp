@@ -39,6 +39,23 @@ struct Fixture {
   }
 };
 
+// Stereo observations of p_F from every camera clone (exact, the left ones offset by left_offset).
+std::vector<MsckfObservation> observe(const Fixture& fx, const Vec3& p_F,
+                                      const Eigen::Vector2d& left_offset = Eigen::Vector2d::Zero()) {
+  std::vector<MsckfObservation> obs;
+  for (auto* c : fx.f->clones("cam")) {
+    MsckfObservation o;
+    o.t_ns = c->t_sensor_ns;
+    const Vec3 c0 = (c->value * fx.upd->T_IC(0)).inverse() * p_F;
+    const Vec3 c1 = (c->value * fx.upd->T_IC(1)).inverse() * p_F;
+    o.xy_left = c0.head<2>() / c0.z() + left_offset;
+    o.has_right = true;
+    o.xy_right = c1.head<2>() / c1.z();
+    obs.push_back(o);
+  }
+  return obs;
+}
+
 }  // namespace
 
 TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") {
@@ -49,17 +66,7 @@ TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") 
   Filter& f = *fx.f;
   const auto clones = f.clones("cam");
   const Vec3 p_F = clones[0]->value * Vec3(4.0, 0.5, -0.3);  // in front of the cameras
-  std::vector<MsckfObservation> obs;
-  for (auto* c : clones) {
-    MsckfObservation o;
-    o.t_ns = c->t_sensor_ns;
-    const Vec3 c0 = (c->value * fx.upd->T_IC(0)).inverse() * p_F;
-    const Vec3 c1 = (c->value * fx.upd->T_IC(1)).inverse() * p_F;
-    o.xy_left = c0.head<2>() / c0.z() + Eigen::Vector2d(0.002, -0.001);
-    o.has_right = true;
-    o.xy_right = c1.head<2>() / c1.z();
-    obs.push_back(o);
-  }
+  const std::vector<MsckfObservation> obs = observe(fx, p_F, Eigen::Vector2d(0.002, -0.001));
   FeatureLinearization lin;
   REQUIRE(fx.upd->linearize(f, obs, p_F, false, &lin));
   REQUIRE(lin.r.size() == 16);
@@ -108,17 +115,7 @@ TEST_CASE("FEJ visual Jacobians annihilate the unobservable directions at the fi
   Filter& f = *fx.f;
   const auto clones = f.clones("cam");
   const Vec3 p_F = clones[0]->value * Vec3(4.0, 0.5, -0.3);
-  std::vector<MsckfObservation> obs;
-  for (auto* c : clones) {
-    MsckfObservation o;
-    o.t_ns = c->t_sensor_ns;
-    const Vec3 c0 = (c->value * fx.upd->T_IC(0)).inverse() * p_F;
-    const Vec3 c1 = (c->value * fx.upd->T_IC(1)).inverse() * p_F;
-    o.xy_left = c0.head<2>() / c0.z();
-    o.has_right = true;
-    o.xy_right = c1.head<2>() / c1.z();
-    obs.push_back(o);
-  }
+  const std::vector<MsckfObservation> obs = observe(fx, p_F);
   std::mt19937 rng(5);
   std::normal_distribution<double> nd(0.0, 1.0);
   for (auto* c : clones) {  // values move, first estimates stay

@@ -38,6 +38,17 @@ ImuState boxplus(ImuState x, const Eigen::Matrix<double, 15, 1>& d) {
   return b.value;
 }
 
+// A moving, tilted state with biases.
+ImuState moving_state() {
+  ImuState x;
+  x.R_WI = so3_exp(Vec3(0.3, -0.2, 1.1));
+  x.p_IinW = Vec3(1, 2, 3);
+  x.v_IinW = Vec3(0.4, -0.3, 0.2);
+  x.b_g = Vec3(0.01, -0.02, 0.015);
+  x.b_a = Vec3(0.05, 0.1, -0.08);
+  return x;
+}
+
 }  // namespace
 
 TEST_CASE("IMU buffer interpolates and slices exactly", "[filter][imu]") {
@@ -64,12 +75,7 @@ TEST_CASE("IMU buffer interpolates and slices exactly", "[filter][imu]") {
 
 TEST_CASE("propagation Phi matches numerical differentiation of the integrator", "[filter][imu]") {
   const auto samples = wavy_imu(21, 0.005);  // 0.1 s
-  ImuState x;
-  x.R_WI = so3_exp(Vec3(0.3, -0.2, 1.1));
-  x.p_IinW = Vec3(1, 2, 3);
-  x.v_IinW = Vec3(0.4, -0.3, 0.2);
-  x.b_g = Vec3(0.01, -0.02, 0.015);
-  x.b_a = Vec3(0.05, 0.1, -0.08);
+  const ImuState x = moving_state();
   const Vec3 g(0, 0, -9.81);
   const ImuNoise noise;
   const PropagationResult r = propagate(x, x, samples, g, noise, false);
@@ -136,12 +142,7 @@ TEST_CASE("FEJ propagation maps the unobservable directions at the first estimat
   // With first-estimate Jacobians the propagation maps N at x_fej onto N at the propagated
   // estimate, whatever the (updated) estimate is, so no update can gain information along them.
   const auto samples = wavy_imu(41, 0.005);  // 0.2 s
-  ImuState x_fej;
-  x_fej.R_WI = so3_exp(Vec3(0.3, -0.2, 1.1));
-  x_fej.p_IinW = Vec3(1, 2, 3);
-  x_fej.v_IinW = Vec3(0.4, -0.3, 0.2);
-  x_fej.b_g = Vec3(0.01, -0.02, 0.015);
-  x_fej.b_a = Vec3(0.05, 0.1, -0.08);
+  const ImuState x_fej = moving_state();
   Eigen::Matrix<double, 15, 1> upd;  // an update moved the estimate away from its first estimate
   upd << 0.02, -0.01, 0.03, 0.05, -0.04, 0.02, 0.03, 0.02, -0.01, 1e-3, -2e-3, 1e-3, 0.01, -0.02, 0.01;
   const ImuState x = boxplus(x_fej, upd);
