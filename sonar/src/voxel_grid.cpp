@@ -76,7 +76,7 @@ VoxelGrid::VoxelGrid(const std::vector<Eigen::Vector3f>& points, double voxel_m)
   order_.resize(n);
   for (std::size_t i = 0; i < n; ++i) order_[cells_[rank[cell_of[i]]].end++] = static_cast<std::uint32_t>(i);
   // The lookups (27 per voxel in a feature pass) go to a table sized for the voxels, not the
-  // points: a few voxels per hundred points, so it stays in cache.
+  // points: there are far fewer voxels than points, so it stays in cache.
   capacity = 16;
   while (capacity < 2 * cells_.size()) capacity *= 2;
   mask_ = capacity - 1;
