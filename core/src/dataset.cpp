@@ -9,7 +9,6 @@
 #include <fstream>
 #include <iomanip>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "viso/core/csv.h"
 #include "viso/core/pcd.h"
@@ -252,8 +251,8 @@ DatasetReader::StereoPaths DatasetReader::stereo_paths(size_t cam0_row) const {
 
 namespace {
 
-// The file's own pixels (IMREAD_UNCHANGED); grey: colour converted as cv::cvtColor does (the
-// front-end's own conversion, so that grey and colour reads give the same estimate; libpng's
+// The file's own pixels (IMREAD_UNCHANGED); grey: colour converted by bgr_to_grey, the
+// front-end's own conversion, so that grey and colour reads give the same estimate (libpng's
 // grey decoding rounds differently).
 cv::Mat decode_image(const std::string& path, bool grey) {
   if (path.empty()) return {};
@@ -261,7 +260,7 @@ cv::Mat decode_image(const std::string& path, bool grey) {
     cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (grey && img.depth() == CV_8U && (img.channels() == 3 || img.channels() == 4)) {
       cv::Mat g;
-      cv::cvtColor(img, g, img.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+      bgr_to_grey(img, &g);
       return g;
     }
     return img;

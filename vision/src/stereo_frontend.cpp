@@ -104,7 +104,7 @@ void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool
                      std::to_string(cam.height));
   const cv::Mat* g = &in;
   if (in.channels() != 1) {
-    cv::cvtColor(in, grey_tmp_, in.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+    bgr_to_grey(in, &grey_tmp_);
     g = &grey_tmp_;
   }
   if (clahe && same_maps) clahe_.apply_same_maps(*g, grey);

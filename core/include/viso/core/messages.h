@@ -29,6 +29,11 @@ struct StereoFrame {
   std::string right_path;
 };
 
+// The grey image of an 8-bit BGR (3 channels) or BGRA (4) image, by cv::cvtColor. The one
+// conversion of the system: the reader (grey reads) and the front-end (colour frames) both use
+// it, so the estimate does not depend on where the conversion ran. out must not share in's pixels.
+void bgr_to_grey(const cv::Mat& in, cv::Mat* out);
+
 // One sonar scan: valid returns only, in the sonar frame So (x forward, y right, z down).
 struct SonarScan {
   TimeNs t_ns = 0;  // ping time
