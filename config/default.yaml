@@ -18,7 +18,7 @@ filter:  # MSCKF core: IMU propagation, initialisation, zero-velocity updates
     max_accel_std: 0.05  # still if accel std per axis below, m/s^2
     max_gyro_std: 0.01  # still if gyro std per axis below, rad/s
     max_gyro_mean: 0.1  # still if |mean gyro| below, rad/s
-    fallback_after_s: 0  # initialise while moving after this long (0: never)
+    fallback_after_s: 5  # initialise while moving after this long (0: never)
     sigma_roll_pitch_rad: 0.01  # prior sigma of roll/pitch
     sigma_yaw_rad: 0.0001  # prior sigma of yaw
     sigma_position_m: 0.0001  # prior sigma of position

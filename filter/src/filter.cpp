@@ -23,7 +23,7 @@ ImuNoise scaled(const ImuNoise& n, const FilterParams& p) {
 
 Filter::Filter(const FilterParams& params, const ImuNoise& imu_noise)
     : params_(params), noise_(scaled(imu_noise, params)), buffer_(params.imu_buffer_s),
-      initializer_(params.init) {}
+      initializer_(params.init, imu_noise) {}
 
 State& Filter::state() {
   if (!state_) throw std::runtime_error("Filter: not initialised (" + init_status_ + ")");

@@ -1,5 +1,6 @@
 #include "viso/filter/static_initializer.h"
 
+#include <cmath>
 #include <cstdio>
 
 namespace viso::filter {
@@ -38,11 +39,25 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
   const Vec3 a_mean = sa / n, g_mean = sg / n;
   const Vec3 a_std = (sa2 / n - a_mean.cwiseProduct(a_mean)).cwiseMax(0.0).cwiseSqrt();
   const Vec3 g_std = (sg2 / n - g_mean.cwiseProduct(g_mean)).cwiseMax(0.0).cwiseSqrt();
+  // Fixed limits: an IMU-only test cannot tell smooth slow motion from standing still, and a
+  // vehicle taken as still while it moves starts with a wrong velocity and a tight prior, which
+  // the gate then defends against the camera (a never-still 40 s run with 5x EuRoC's IMU noise,
+  // initialised that way, ended 470 m off). So a limit never widens with the IMU's noise; an IMU
+  // whose white noise alone exceeds it is told so, and the fallback (fallback_after_s, wide
+  // priors) starts it instead.
+  const double rate_hz = (n - 1) / params_.window_s;
+  const double sa_d = noise_.accelerometer_noise_density * std::sqrt(rate_hz);
+  const double sg_d = noise_.gyroscope_noise_density * std::sqrt(rate_hz);
   std::string moving;
-  if (a_std.maxCoeff() > params_.max_accel_std)
+  if (a_std.maxCoeff() > params_.max_accel_std) {
     moving = fmt("moving: accel std %.3f m/s^2 > %.3f", a_std.maxCoeff(), params_.max_accel_std);
-  else if (g_std.maxCoeff() > params_.max_gyro_std)
+    if (sa_d > 0.8 * params_.max_accel_std)
+      moving += fmt(" (the accelerometer's white noise alone is %.3f m/s^2 at %.0f Hz)", sa_d, rate_hz);
+  } else if (g_std.maxCoeff() > params_.max_gyro_std) {
     moving = fmt("moving: gyro std %.4f rad/s > %.4f", g_std.maxCoeff(), params_.max_gyro_std);
+    if (sg_d > 0.8 * params_.max_gyro_std)
+      moving += fmt(" (the gyroscope's white noise alone is %.4f rad/s at %.0f Hz)", sg_d, rate_hz);
+  }
   else if (g_mean.norm() > params_.max_gyro_mean)
     moving = fmt("moving: mean rotation %.3f rad/s > %.3f", g_mean.norm(), params_.max_gyro_mean);
   else if (a_mean.norm() < 5.0 || a_mean.norm() > 15.0)

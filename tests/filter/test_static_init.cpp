@@ -78,10 +78,23 @@ TEST_CASE("static initialiser refuses while moving, and its fallback", "[filter]
     imu.push_back(s);
   }
   {
-    Filter f(FilterParams(), noise);
+    FilterParams fp;
+    fp.init.fallback_after_s = 0.0;  // never
+    Filter f(fp, noise);
     for (const ImuSample& s : imu) f.feed_imu(s);
     CHECK_FALSE(f.initialized());
     CHECK(f.init_status().find("moving") != std::string::npos);
+  }
+  {
+    // The default refuses for fallback_after_s, then falls back.
+    Filter f(FilterParams(), noise);
+    TimeNs t_init = 0;
+    for (const ImuSample& s : imu) {
+      f.feed_imu(s);
+      if (f.initialized() && t_init == 0) t_init = s.t_ns;
+    }
+    REQUIRE(f.initialized());
+    CHECK(ns_to_sec(t_init) == Approx(FilterParams().init.fallback_after_s).margin(0.01));
   }
   {
     FilterParams fp;
@@ -98,4 +111,42 @@ TEST_CASE("static initialiser refuses while moving, and its fallback", "[filter]
     // The fallback prior is wide: velocity sigma as configured.
     CHECK(std::sqrt(f.state().covariance()(6, 6)) > 0.1);
   }
+}
+
+TEST_CASE("static initialiser: an IMU too noisy for the still limits is told so and falls back", "[filter][init]") {
+  // A cheap MEMS IMU, 5x EuRoC's accel and gyro noise densities: at 200 Hz the accel's white
+  // noise alone has a std of 0.14 m/s^2 per axis, three times the still limit. The limit does not
+  // widen with the noise (an IMU-only test cannot tell slow motion from standing still); the
+  // refusal says why, and the fallback starts the filter with its wide priors.
+  ImuNoise noisy;
+  noisy.accelerometer_noise_density *= 5.0;
+  noisy.gyroscope_noise_density *= 5.0;
+  const Mat3 R_true = so3_exp(Vec3(-0.04, 0.06, 1.2));
+  const Vec3 bg(0.002, 0.001, -0.003);
+  const auto still = still_imu(8.0, R_true, bg, Vec3::Zero(), noisy, 3);
+  FilterParams fp;  // default: fallback after 5 s
+  Filter f(fp, noisy);
+  TimeNs t_init = 0;
+  std::string refusal;
+  for (const ImuSample& s : still) {
+    f.feed_imu(s);
+    if (!f.initialized()) refusal = f.init_status();
+    if (f.initialized() && t_init == 0) t_init = s.t_ns;
+  }
+  INFO(refusal);
+  CHECK(refusal.find("moving: accel std") != std::string::npos);
+  CHECK(refusal.find("white noise alone is 0.14") != std::string::npos);
+  REQUIRE(f.initialized());
+  CHECK(ns_to_sec(t_init - still.front().t_ns) == Approx(fp.init.fallback_after_s).margin(0.01));
+  CHECK(f.init_status().find("fallback") != std::string::npos);
+  // Gravity from 200 samples of 0.14 m/s^2 noise: the direction to about 1e-3 rad.
+  const Vec3 z_est = f.state().imu().value.R_WI.transpose() * Vec3::UnitZ();
+  const Vec3 z_true = R_true.transpose() * Vec3::UnitZ();
+  CHECK(std::acos(std::min(1.0, z_est.dot(z_true))) < 3e-3);
+  CHECK(std::sqrt(f.state().covariance()(6, 6)) == Approx(fp.init.fallback_sigma_velocity_mps).epsilon(0.05));
+  // EuRoC's noise on the same window is not worth a hint.
+  Filter g(fp, ImuNoise{});
+  for (std::size_t k = 0; k < 300; ++k) g.feed_imu(still[k]);
+  CHECK(g.init_status().find("moving: accel std") != std::string::npos);
+  CHECK(g.init_status().find("white noise") == std::string::npos);
 }

@@ -199,9 +199,13 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.sequence_s = t0 < 0 ? 0.0 : ns_to_sec(t_end - t0);
   r.realtime_factor = r.wall_s > 0 ? r.sequence_s / r.wall_s : 0.0;
-  r.init_status = sys.initialized() ? "initialised at t = " + std::to_string(ns_to_sec(sys.counts().init_t_ns)) + " s"
+  r.init_status = sys.initialized() ? "initialised at t = " + std::to_string(ns_to_sec(sys.counts().init_t_ns)) + " s: " +
+                                          sys.init_status()
                                     : "never initialised: " + sys.init_status();
   if (!sys.initialized()) warnings.push_back("the filter never initialised: " + sys.init_status());
+  if (sys.initialized() && sys.init_status().rfind("fallback", 0) == 0)
+    warnings.push_back("the filter started while moving (" + sys.init_status() +
+                       "); filter.init.fallback_after_s sets when, 0 never");
   r.timings.push_back({"read", read_ms});
   r.timings.push_back({"imu", sys.imu_timing()});
   if (const auto* v = sys.visual()) {

@@ -9,7 +9,7 @@ struct InitParams {
   double max_accel_std = 0.05;      // m/s^2, per axis, over the window
   double max_gyro_std = 0.01;       // rad/s, per axis, over the window
   double max_gyro_mean = 0.1;       // rad/s: a constant rotation is not "still"
-  double fallback_after_s = 0.0;    // 0 = never; else init while moving after this long
+  double fallback_after_s = 5.0;    // 0 = never; else init while moving after this long
   double sigma_roll_pitch_rad = 0.01;
   double sigma_yaw_rad = 1e-4;      // yaw is arbitrary: small prior, it is the reference
   double sigma_position_m = 1e-4;   // the origin is arbitrary

@@ -2,20 +2,21 @@
 // Static initialisation from the IMU alone.
 //
 // While the vehicle stands still (over a window of window_s, the accel standard deviation per
-// axis below max_accel_std and the gyro norm's std below max_gyro_std), the mean specific force
+// axis below max_accel_std and the gyro's below max_gyro_std), the mean specific force
 // gives gravity: R_WI is the smallest rotation that maps the mean accel direction to +z (yaw 0;
 // yaw is unobservable anyway), b_g is the mean gyro, b_a = 0, v = 0, p = 0. It initialises as soon
-// as one still window is seen (the accel bias along gravity is set from |mean accel| - g), i.e. DURING the still period, so a sequence that never moves still
+// as one still window is seen, i.e. DURING the still period, so a sequence that never moves still
 // yields poses.
 //
 // While it moves, try() refuses with a reason ("moving: accel std 0.31 m/s^2 > 0.05").
-// Fallback (documented, off by default): if fallback_after_s > 0 and no still window was found
-// within that time after the first sample, it initialises from the last window anyway (gravity
-// from the mean accel, which is biased by the motion's mean acceleration, b_g = 0, v = 0, and the
+// Fallback (on by default after 5 s; 0 turns it off): if fallback_after_s > 0 and no still window
+// was found within that time after the first sample, it initialises from the last window anyway
+// (gravity from the mean accel, which is biased by the motion's mean acceleration, b_g = 0, v = 0, and the
 // larger fallback prior sigmas), and says so in the result's reason.
 #include <optional>
 #include <string>
 
+#include "viso/core/calibration.h"
 #include "viso/filter/filter_params.h"
 #include "viso/filter/imu_buffer.h"
 #include "viso/filter/state_block.h"
@@ -33,13 +34,16 @@ struct InitResult {
 
 class StaticInitializer {
  public:
-  explicit StaticInitializer(const InitParams& params) : params_(params) {}
+  // noise: the IMU's white noise densities as the sensor delivers them (not the filter's scaled
+  // model): a refusal says when the noise alone exceeds a limit.
+  StaticInitializer(const InitParams& params, const ImuNoise& noise) : params_(params), noise_(noise) {}
   // Inspects the newest window_s of the buffer; first_sample_ns (the stream's first IMU stamp)
   // measures how long it has waited, for the fallback.
   InitResult try_initialize(const ImuBuffer& buffer, TimeNs first_sample_ns) const;
 
  private:
   InitParams params_;
+  ImuNoise noise_;
 };
 
 }  // namespace viso::filter
