@@ -100,6 +100,10 @@ vision_health:  # when the vision is declared lost
   min_candidates: 20  # candidate features the window needs before the share is judged
   min_tracked: 15  # a frame with fewer tracked features is weak
   lost_after_frames: 10  # weak frames in a row before vision is declared lost
+init_camera:  # the camera's check on the static initialiser's still windows
+  enabled: true  # the camera's feature motion can refuse a still window of the initialiser
+  max_median_px: 2  # median feature motion over the still window above which the camera is moving, px
+  min_features: 20  # features two frames must share to be compared
 sonar:  # sonar front-end and updater (paper III-C)
   preprocess:  # scan preprocessing
     range_min_m: 0.5  # minimum range kept [m]

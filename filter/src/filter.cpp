@@ -46,7 +46,7 @@ bool Filter::feed_imu(const ImuSample& s) {
   if (!buffer_.push(s)) return false;
   if (first_imu_ns_ < 0) first_imu_ns_ = s.t_ns;
   if (!state_) {
-    const InitResult r = initializer_.try_initialize(buffer_, first_imu_ns_);
+    const InitResult r = initializer_.try_initialize(buffer_, first_imu_ns_, motion_note_);
     init_status_ = r.reason;
     if (!r.ok) return true;
     initialize(r.t_ns, r.x, r.P);

@@ -14,7 +14,8 @@ std::string fmt(const char* f, double a, double b) {
 
 }  // namespace
 
-InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs first_sample_ns) const {
+InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs first_sample_ns,
+                                             const MotionNote& note) const {
   InitResult res;
   if (buffer.size() < 10) {
     res.reason = "waiting for IMU data";
@@ -62,6 +63,8 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
     moving = fmt("moving: mean rotation %.3f rad/s > %.3f", g_mean.norm(), params_.max_gyro_mean);
   else if (a_mean.norm() < 5.0 || a_mean.norm() > 15.0)
     moving = fmt("accel norm %.2f m/s^2 is not gravity (limit %.0f..15)", a_mean.norm(), 5.0);
+  else if (note.t_to_ns > t0 && note.t_from_ns < t1)
+    moving = "moving: " + note.reason;
   const double waited_s = ns_to_sec(t1 - first_sample_ns);
   const bool fallback = !moving.empty() && params_.fallback_after_s > 0.0 &&
                         waited_s >= params_.fallback_after_s && a_mean.norm() > 1.0;

@@ -150,3 +150,28 @@ TEST_CASE("static initialiser: an IMU too noisy for the still limits is told so 
   CHECK(g.init_status().find("moving: accel std") != std::string::npos);
   CHECK(g.init_status().find("white noise") == std::string::npos);
 }
+
+TEST_CASE("static initialiser: another sensor's motion note refuses the still windows it overlaps", "[filter][init]") {
+  const ImuNoise noise;
+  const auto still = still_imu(4.0, Mat3::Identity(), Vec3::Zero(), Vec3::Zero(), noise, 9);
+  FilterParams fp;
+  fp.init.fallback_after_s = 0.0;
+  Filter f(fp, noise);
+  // The camera saw its features move from 100.5 s to 101.5 s (the IMU starts at 100 s).
+  MotionNote note;
+  note.t_from_ns = sec_to_ns(100.5);
+  note.t_to_ns = sec_to_ns(101.5);
+  note.reason = "the camera's features moved";
+  f.note_motion(note);
+  TimeNs t_init = 0;
+  std::string refusal;
+  for (const ImuSample& s : still) {
+    f.feed_imu(s);
+    if (!f.initialized()) refusal = f.init_status();
+    if (f.initialized() && t_init == 0) t_init = s.t_ns;
+  }
+  CHECK(refusal == "moving: the camera's features moved");
+  REQUIRE(f.initialized());
+  // The first 1 s window that starts after the noted motion ends at 102.5 s.
+  CHECK(ns_to_sec(t_init) == Approx(102.5).margin(0.01));
+}

@@ -16,6 +16,8 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
     if (!rig_.cam0 || !rig_.cam1)
       throw InputError("mode '" + mode + "' needs a stereo camera (cam0 and cam1), which this sequence lacks");
     visual_ = std::make_unique<vision::VisualPipeline>(config_.frontend, config_.msckf, config_.vision_health, rig_);
+    if (config_.init_camera.enabled && rig_.cam0->camera)
+      image_motion_ = std::make_unique<vision::ImageMotionMeter>(config_.init_camera, rig_.cam0->camera->fu);
   }
   if (use_sonar) {
     if (!rig_.sonar0) throw InputError("mode '" + mode + "' needs a sonar (sonar0), which this sequence lacks");
@@ -71,6 +73,7 @@ void System::on_frame(const StereoFrame& f) {
   }
   if (!filter_.initialized()) ++counts_.frames_before_init;
   visual_->process(filter_, f);
+  if (image_motion_ && !filter_.initialized()) note_image_motion();
   counts_.features_tracked += static_cast<long long>(visual_->last_tracks().observations.size());
   const auto& st = visual_->stats();
   counts_.visual_updates = st.updates;
@@ -94,6 +97,23 @@ void System::on_frame(const StereoFrame& f) {
     const Pose T_WC = filter_.state().imu().value.T_WI() * visual_->msckf().T_IC(0);
     mapper_->add_image(f.t_ns, f.left, T_WC);
   }
+}
+
+void System::note_image_motion() {
+  // The camera's veto on a still window: features that moved more than the limit over the
+  // initialiser's window mean the vehicle moves, whatever the IMU's statistics say.
+  const double window_s = config_.filter.init.window_s;
+  image_motion_->add(visual_->last_tracks(), window_s);
+  const std::optional<vision::ImageMotion> m = image_motion_->motion();
+  if (!m || !(m->median_px > image_motion_->params().max_median_px)) return;
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "the camera's features moved %.1f px (median of %d) in %.2f s > %.1f px",
+                m->median_px, m->features, ns_to_sec(m->t_to_ns - m->t_from_ns), image_motion_->params().max_median_px);
+  filter::MotionNote note;
+  note.t_from_ns = m->t_from_ns;
+  note.t_to_ns = m->t_to_ns;
+  note.reason = buf;
+  filter_.note_motion(note);
 }
 
 void System::on_scan(const SonarScan& s) {

@@ -56,6 +56,11 @@ class Filter {
 
   bool initialized() const { return state_ != nullptr; }
   const std::string& init_status() const { return init_status_; }
+  // Before initialisation: motion another sensor saw (the camera's features); the static
+  // initialiser refuses still windows that overlap it. The note reaching furthest is kept.
+  void note_motion(const MotionNote& note) {
+    if (note.t_to_ns >= motion_note_.t_to_ns) motion_note_ = note;
+  }
   // Initialises explicitly (ground truth, another initialiser). Drops any previous state.
   void initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P);
 
@@ -110,6 +115,7 @@ class Filter {
   ImuNoise noise_;
   ImuBuffer buffer_;
   StaticInitializer initializer_;
+  MotionNote motion_note_;
   std::unique_ptr<State> state_;
   std::string init_status_ = "no IMU data yet";
   std::function<void(const PoseOutput&)> pose_cb_;

@@ -8,7 +8,8 @@
 // as one still window is seen, i.e. DURING the still period, so a sequence that never moves still
 // yields poses.
 //
-// While it moves, try() refuses with a reason ("moving: accel std 0.31 m/s^2 > 0.05").
+// While it moves, try() refuses with a reason ("moving: accel std 0.31 m/s^2 > 0.05"); it also
+// refuses a window in which another sensor saw motion (MotionNote: the camera's features moved).
 // Fallback (on by default after 5 s; 0 turns it off): if fallback_after_s > 0 and no still window
 // was found within that time after the first sample, it initialises from the last window anyway
 // (gravity from the mean accel, which is biased by the motion's mean acceleration, b_g = 0, v = 0, and the
@@ -32,14 +33,21 @@ struct InitResult {
   Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Identity();
 };
 
+// Motion another sensor saw over [t_from_ns, t_to_ns] (the camera's features,
+// vision::ImageMotionMeter): a still window that overlaps it is refused, with the reason.
+struct MotionNote {
+  TimeNs t_from_ns = 0, t_to_ns = -1;  // empty interval: no note
+  std::string reason;                  // "the camera's features moved 6.2 px (median) in 1.00 s"
+};
+
 class StaticInitializer {
  public:
   // noise: the IMU's white noise densities as the sensor delivers them (not the filter's scaled
   // model): a refusal says when the noise alone exceeds a limit.
   StaticInitializer(const InitParams& params, const ImuNoise& noise) : params_(params), noise_(noise) {}
   // Inspects the newest window_s of the buffer; first_sample_ns (the stream's first IMU stamp)
-  // measures how long it has waited, for the fallback.
-  InitResult try_initialize(const ImuBuffer& buffer, TimeNs first_sample_ns) const;
+  // measures how long it has waited, for the fallback; note: the latest motion another sensor saw.
+  InitResult try_initialize(const ImuBuffer& buffer, TimeNs first_sample_ns, const MotionNote& note = {}) const;
 
  private:
   InitParams params_;

@@ -18,6 +18,7 @@
 #include "viso/tools/calibration_runner.h"
 #include "viso/tools/system_config.h"
 #include "viso/sonar/sonar_updater.h"
+#include "viso/vision/image_motion.h"
 #include "viso/vision/visual_pipeline.h"
 
 namespace viso {
@@ -75,6 +76,7 @@ class System {
   void on_frame(const StereoFrame& f);
   void on_scan(const SonarScan& s);
   void record_pose(TimeNs t_ns);
+  void note_image_motion();
   void start_sonar_from_calibration();
   void warn(const std::string& w) { warnings_.push_back(w); }
 
@@ -82,6 +84,7 @@ class System {
   RigCalibration rig_;
   filter::Filter filter_;
   std::unique_ptr<vision::VisualPipeline> visual_;
+  std::unique_ptr<vision::ImageMotionMeter> image_motion_;  // before initialisation only
   std::unique_ptr<sonar::SonarUpdater> sonar_;
   std::unique_ptr<map::Mapper> mapper_;
   std::unique_ptr<CalibrationRunner> calib_;

@@ -8,6 +8,7 @@
 #include "viso/map/map_params.h"
 #include "viso/sonar/sonar_updater.h"
 #include "viso/vision/frontend_params.h"
+#include "viso/vision/image_motion.h"
 #include "viso/vision/msckf_updater.h"
 #include "viso/vision/visual_pipeline.h"
 
@@ -35,6 +36,7 @@ struct SystemConfig {
   vision::StereoFrontendParams frontend;
   vision::MsckfParams msckf;
   vision::VisionHealthParams vision_health;
+  vision::ImageMotionParams init_camera;
   sonar::SonarUpdaterParams sonar;
   map::MapParams map;
   calib::CalibParams calib;
@@ -46,6 +48,7 @@ struct SystemConfig {
     v.section("frontend", frontend, "stereo visual front-end");
     v.section("msckf", msckf, "MSCKF visual updater");
     v.section("vision_health", vision_health, "when the vision is declared lost");
+    v.section("init_camera", init_camera, "the camera's check on the static initialiser's still windows");
     v.section("sonar", sonar, "sonar front-end and updater (paper III-C)");
     v.section("map", map, "photometric dense map");
     v.section("calib", calib, "sonar-camera calibration (paper III-B)");
