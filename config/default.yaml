@@ -158,6 +158,9 @@ sonar:  # sonar front-end and updater (paper III-C)
   pair_sigma_m: 0  # error shared by a scan pair's rows, translation, 1 sigma [m]
   pair_sigma_sio_m: 0  # the same in SIO mode (no camera) [m]
   min_inliers: 15  # inliers needed from a keyframe
+health:  # when the sonar is declared lost and the estimate diverged
+  sonar_lost_after_scans: 10  # scans in a row without an applied sonar update before the sonar is declared lost
+  max_speed_mps: 5  # an estimated speed above this means the estimate has diverged, m/s
 map:  # photometric dense map
   colour:  # camera colourisation
     max_image_dt_s: 0.1  # max |t_scan - t_image| for colouring, s

@@ -147,16 +147,38 @@ void System::on_scan(const SonarScan& s) {
     counts_.sonar_gated += st.gated_out;
     counts_.sonar_inliers += st.inliers;
     counts_.sonar_features += st.features;
+    watch_sonar(s.t_ns, st);
   } else if (!filter_.propagate_to(s.t_ns)) {
     return;
   }
-  if (sonar_) record_pose(s.t_ns);
+  // A scan that made no clone (too few features) left the state at the last update: bring it to
+  // the ping, so that the pose recorded under the ping's stamp is the pose at the ping.
+  if (sonar_ && filter_.propagate_to(s.t_ns)) record_pose(s.t_ns);
   if (mapper_) {
     ScopedTimer t(&map_ms_);
     const Pose T_ISo = sonar_ ? sonar_->T_ISo() : rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
     const Pose T_WSo = filter_.state().imu().value.T_WI() * T_ISo;
     mapper_->add_scan(s, T_WSo);
   }
+}
+
+void System::watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st) {
+  char buf[200];
+  if (st.result.applied) {
+    scans_without_update_ = 0;
+    if (sonar_lost_) {
+      std::snprintf(buf, sizeof(buf), "t = %.3f s: sonar regained", ns_to_sec(t_ns));
+      warn(buf);
+      sonar_lost_ = false;
+    }
+    return;
+  }
+  if (++scans_without_update_ != config_.health.sonar_lost_after_scans || sonar_lost_) return;
+  sonar_lost_ = true;
+  std::snprintf(buf, sizeof(buf),
+                "t = %.3f s: sonar lost (%d scans without an update; last scan: %d features, %d inliers, %d gated out)",
+                ns_to_sec(t_ns), scans_without_update_, st.features, st.inliers, st.gated_out);
+  warn(buf);
 }
 
 void System::start_sonar_from_calibration() {
@@ -184,6 +206,14 @@ void System::start_sonar_from_calibration() {
 
 void System::record_pose(TimeNs t_ns) {
   const auto& imu = filter_.state().imu();
+  const double speed_mps = imu.value.v_IinW.norm();
+  if (!diverged_ && !(speed_mps <= config_.health.max_speed_mps)) {
+    diverged_ = true;
+    char buf[200];
+    std::snprintf(buf, sizeof(buf), "t = %.3f s: the estimate has diverged (speed %.1f m/s > %.1f m/s)",
+                  ns_to_sec(t_ns), speed_mps, config_.health.max_speed_mps);
+    warn(buf);
+  }
   StampedPose sp;
   sp.t_ns = t_ns;
   sp.T_WB = imu.value.T_WI();

@@ -77,6 +77,7 @@ class System {
   void on_scan(const SonarScan& s);
   void record_pose(TimeNs t_ns);
   void note_image_motion();
+  void watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st);
   void start_sonar_from_calibration();
   void warn(const std::string& w) { warnings_.push_back(w); }
 
@@ -90,6 +91,9 @@ class System {
   std::unique_ptr<CalibrationRunner> calib_;
   bool attached_ = false;
   size_t vision_events_seen_ = 0;
+  int scans_without_update_ = 0;  // sonar health: applied-update drought, in scans
+  bool sonar_lost_ = false;
+  bool diverged_ = false;  // warned once
   Trajectory trajectory_;
   SystemCounts counts_;
   std::vector<std::string> warnings_;

@@ -30,6 +30,20 @@ struct RunParams {
   }
 };
 
+// The System's watch over the estimate, so that a run that goes wrong says so instead of drifting
+// silently: the sonar is lost when it stops constraining the state (out of range, nothing
+// associated, every update gated), and the estimate has diverged when it moves faster than any
+// underwater vehicle does.
+struct HealthParams {
+  int sonar_lost_after_scans = 10;  // this many scans in a row without an applied update: sonar lost
+  double max_speed_mps = 5.0;       // an estimated speed above this: the estimate has diverged
+  template <class V>
+  void visit(V& v) {
+    v("sonar_lost_after_scans", sonar_lost_after_scans, "scans in a row without an applied sonar update before the sonar is declared lost");
+    v("max_speed_mps", max_speed_mps, "an estimated speed above this means the estimate has diverged, m/s");
+  }
+};
+
 struct SystemConfig {
   RunParams run;
   filter::FilterParams filter;
@@ -38,6 +52,7 @@ struct SystemConfig {
   vision::VisionHealthParams vision_health;
   vision::ImageMotionParams init_camera;
   sonar::SonarUpdaterParams sonar;
+  HealthParams health;
   map::MapParams map;
   calib::CalibParams calib;
 
@@ -50,6 +65,7 @@ struct SystemConfig {
     v.section("vision_health", vision_health, "when the vision is declared lost");
     v.section("init_camera", init_camera, "the camera's check on the static initialiser's still windows");
     v.section("sonar", sonar, "sonar front-end and updater (paper III-C)");
+    v.section("health", health, "when the sonar is declared lost and the estimate diverged");
     v.section("map", map, "photometric dense map");
     v.section("calib", calib, "sonar-camera calibration (paper III-B)");
   }

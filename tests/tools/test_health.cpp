@@ -1,0 +1,69 @@
+// The System's health watch: a sonar that stops constraining the state and an estimate that runs
+// away are reported as warnings (the run never degrades silently).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+
+#include "viso/tools/system.h"
+
+using namespace viso;
+
+namespace {
+
+RigCalibration imu_and_sonar() {
+  RigCalibration rig;
+  rig.imu0.name = "imu0";
+  rig.imu0.sensor_type = "imu";
+  rig.imu0.rate_hz = 200.0;
+  rig.imu0.imu = ImuNoise{};
+  SensorInfo so;
+  so.name = "sonar0";
+  so.sensor_type = "sonar3d";
+  so.rate_hz = 5.0;
+  so.sonar = SonarGeometry{};
+  rig.sonar0 = so;
+  return rig;
+}
+
+int count_with(const std::vector<std::string>& w, const std::string& s) {
+  return static_cast<int>(std::count_if(w.begin(), w.end(), [&](const std::string& x) { return x.find(s) != std::string::npos; }));
+}
+
+}  // namespace
+
+TEST_CASE("health: scans that never update are 'sonar lost', a runaway speed is 'diverged'", "[tools][health]") {
+  SystemConfig cfg;
+  cfg.run.mode = "sio";
+  cfg.run.build_map = false;
+  System sys(cfg, imu_and_sonar());
+  // 2 s still (noise-free, level), then an accelerometer that reads 3 m/s^2 forward of gravity
+  // for 4 s: the IMU-only estimate reaches 6 m/s. Empty scans at 5 Hz give the sonar nothing.
+  const TimeNs t0 = sec_to_ns(10.0);
+  for (int k = 0; k <= 1200; ++k) {
+    const double t = 0.005 * k;
+    ImuSample s;
+    s.t_ns = t0 + sec_to_ns(t);
+    s.gyro_radps.setZero();
+    s.accel_mps2 = Vec3(t > 2.0 ? 3.0 : 0.0, 0.0, 9.81);
+    sys.feed(Measurement{s});
+    if (k % 40 == 20) {
+      SonarScan scan;
+      scan.t_ns = s.t_ns;
+      scan.source = "test";
+      sys.feed(Measurement{scan});
+    }
+  }
+  REQUIRE(sys.initialized());
+  const auto& w = sys.warnings();
+  INFO(w.size() << " warnings");
+  std::string all;
+  for (const auto& x : w) all += x + "; ";
+  INFO(all);
+  // Initialised at 1 s; scans at 1.1, 1.3, ...: the tenth without an update is at 2.9 s.
+  CHECK(count_with(w, "sonar lost (10 scans without an update") == 1);
+  CHECK(count_with(w, "t = 12.900 s: sonar lost") == 1);
+  // v = 3 m/s^2 (t - 2 s) passes 5 m/s at 3.67 s; the first pose after that is the scan at 3.7 s
+  // (each pose is the state propagated to its ping, also when the scan gives no update).
+  CHECK(count_with(w, "the estimate has diverged") == 1);
+  CHECK(count_with(w, "t = 13.700 s: the estimate has diverged") == 1);
+}
