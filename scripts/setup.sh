@@ -6,6 +6,7 @@ PKGS=(
   libeigen3-dev libopencv-dev libpcl-dev libnanoflann-dev liboctomap-dev
   catch2 libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libprotobuf-dev protobuf-compiler libsnappy-dev zlib1g-dev
+  librosbag-storage-dev libsensor-msgs-dev
   python3 python3-matplotlib python3-numpy octomap-tools pcl-tools
 )
 missing=()

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   viso::cli::register_bench(app, rc);
   viso::cli::register_config(app, rc);
   viso::cli::register_map(app, rc);
+  viso::cli::register_import(app, rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

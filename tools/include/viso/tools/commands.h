@@ -19,5 +19,6 @@ void register_demo(CLI::App& app, ExitCode& rc);
 void register_bench(CLI::App& app, ExitCode& rc);
 void register_config(CLI::App& app, ExitCode& rc);
 void register_map(CLI::App& app, ExitCode& rc);
+void register_import(CLI::App& app, ExitCode& rc);
 
 }  // namespace viso::cli

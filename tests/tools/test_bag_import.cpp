@@ -1,0 +1,232 @@
+// viso import-bag: a ROS 1 bag written here with the real rosbag library (IMU, stereo images,
+// a sonar point cloud, with the faults a recording has) converted and read back by the dataset
+// reader: what was recorded comes back, what was broken is skipped and named.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "../common/process_temp_dir.h"
+#include "viso/core/csv.h"
+#include "viso/core/dataset.h"
+#include "viso/core/sensor_yaml.h"
+#include "viso/tools/bag_import.h"
+
+#ifdef VISO_HAVE_ROSBAG
+#include <rosbag/bag.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include <cmath>
+#include <cstring>
+#include <opencv2/core.hpp>
+
+namespace fs = std::filesystem;
+using namespace viso;
+
+namespace {
+
+ros::Time ros_time(TimeNs t) { return ros::Time(static_cast<std::uint32_t>(t / 1000000000LL), static_cast<std::uint32_t>(t % 1000000000LL)); }
+
+sensor_msgs::Image mono_image(TimeNs t, int k) {
+  sensor_msgs::Image m;
+  m.header.stamp = ros_time(t);
+  m.height = 48;
+  m.width = 64;
+  m.encoding = "mono8";
+  m.step = 64;
+  m.data.resize(48 * 64);
+  for (std::size_t i = 0; i < m.data.size(); ++i) m.data[i] = static_cast<std::uint8_t>((i * 7 + k * 13) % 251);
+  return m;
+}
+
+// n points; every fourth one NaN (an organised cloud's missing return); intensity as uint8.
+sensor_msgs::PointCloud2 cloud(TimeNs t, int n) {
+  sensor_msgs::PointCloud2 m;
+  m.header.stamp = ros_time(t);
+  m.height = 1;
+  m.width = static_cast<std::uint32_t>(n);
+  const char* names[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    sensor_msgs::PointField f;
+    f.name = names[k];
+    f.offset = 4 * k;
+    f.datatype = sensor_msgs::PointField::FLOAT32;
+    f.count = 1;
+    m.fields.push_back(f);
+  }
+  sensor_msgs::PointField fi;
+  fi.name = "intensity";
+  fi.offset = 12;
+  fi.datatype = sensor_msgs::PointField::UINT8;
+  fi.count = 1;
+  m.fields.push_back(fi);
+  m.point_step = 16;
+  m.row_step = 16 * m.width;
+  m.data.assign(m.row_step, 0);
+  for (int i = 0; i < n; ++i) {
+    const float xyz[3] = {i % 4 == 3 ? NAN : 1.0f + 0.01f * i, 0.5f - 0.002f * i, -0.25f};
+    std::memcpy(&m.data[16 * i], xyz, 12);
+    m.data[16 * i + 12] = static_cast<std::uint8_t>(i % 200);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults are skipped and named", "[tools][bag]") {
+  const viso_test::ScopedTempDir tmp("bag_import");
+  const std::string bag_path = tmp.dir + "/rec.bag";
+  const TimeNs t0 = 1403636579758555392LL;  // a EuRoC-like stamp
+  {
+    rosbag::Bag bag(bag_path, rosbag::bagmode::Write);
+    for (int k = 0; k < 400; ++k) {
+      const TimeNs t = t0 + 5000000LL * k;
+      sensor_msgs::Imu m;
+      m.header.stamp = ros_time(t);
+      m.angular_velocity.x = 0.001 * k;
+      m.angular_velocity.y = -0.5;
+      m.angular_velocity.z = 0.25;
+      m.linear_acceleration.x = 0.1;
+      m.linear_acceleration.y = 0.0;
+      m.linear_acceleration.z = 9.81 + 1e-4 * k;
+      if (k == 100) m.linear_acceleration.y = NAN;  // a corrupt sample
+      bag.write("/imu0", ros_time(t), m);
+      if (k == 200) bag.write("/imu0", ros_time(t), m);  // the same stamp twice
+    }
+    for (int k = 0; k < 40; ++k) {
+      const TimeNs t = t0 + 50000000LL * k + 2000000LL;
+      sensor_msgs::Image l = mono_image(t, k), r = mono_image(t + 1000000LL, k + 1);  // cam1 1 ms later
+      if (k == 10) l.encoding = "bayer_rggb8";                                         // unsupported
+      bag.write("/stereo/left/image_raw", ros_time(t), l);
+      if (k != 20) bag.write("/stereo/right/image_raw", ros_time(t + 1000000LL), r);  // a dropped frame
+    }
+    for (int k = 0; k < 5; ++k) {
+      const TimeNs t = t0 + 200000000LL * k + 37000000LL;
+      bag.write("/sonar/points", ros_time(t), cloud(t, 100 + k));
+    }
+  }
+  // Calibration: sensor.yaml files in a EuRoC-style folder.
+  const std::string calib = tmp.dir + "/calib";
+  for (const char* s : {"imu0", "cam0", "cam1", "sonar0"}) {
+    SensorInfo info;
+    info.name = s;
+    info.sensor_type = std::string(s).rfind("cam", 0) == 0 ? "camera" : std::string(s) == "imu0" ? "imu" : "sonar3d";
+    info.rate_hz = s[0] == 'i' ? 200.0 : s[0] == 'c' ? 20.0 : 5.0;
+    if (info.sensor_type == "camera") info.camera = CameraIntrinsics{};
+    if (info.sensor_type == "imu") info.imu = ImuNoise{};
+    if (info.sensor_type == "sonar3d") info.sonar = SonarGeometry{};
+    fs::create_directories(fs::path(calib) / s);
+    write_sensor_yaml((fs::path(calib) / s / "sensor.yaml").string(), info);
+  }
+  BagImportOptions o;
+  o.bag_path = bag_path;
+  o.out_dir = tmp.dir + "/seq";
+  o.calib_dir = calib;
+  double last_fraction = 0.0;
+  const BagImportResult r = import_bag(o, [&](double f, long long) { last_fraction = f; });
+  CHECK(last_fraction == Approx(1.0));
+  REQUIRE(r.topics.size() == 4);
+  // Topics found by type, left / right by name.
+  CHECK(r.topics[0].topic == "/imu0");
+  CHECK(r.topics[1].topic == "/stereo/left/image_raw");
+  CHECK(r.topics[2].topic == "/stereo/right/image_raw");
+  CHECK(r.topics[3].topic == "/sonar/points");
+  CHECK(r.topics[0].messages == 401);
+  CHECK(r.topics[0].written == 399);
+  CHECK(r.topics[0].skipped == 2);
+  // 40 left frames: frame 10's encoding is refused (its right frame is then alone), frame 20 has
+  // no right frame: 38 pairs.
+  CHECK(r.stereo_pairs == 38);
+  CHECK(r.topics[1].skipped == 2);
+  CHECK(r.topics[2].skipped == 1);
+  CHECK(r.topics[3].written == 5);
+  CHECK(r.missing_sensor_yaml.empty());
+  std::string all;
+  for (const auto& w : r.warnings) all += w + "\n";
+  INFO(all);
+  CHECK(all.find("/imu0 message 100: non-finite IMU sample, skipped") != std::string::npos);
+  CHECK(all.find("/imu0 message 201: stamp") != std::string::npos);
+  CHECK(all.find("/stereo/left/image_raw message 10: unsupported image encoding 'bayer_rggb8'") != std::string::npos);
+  CHECK(all.find("has no partner") != std::string::npos);
+
+  // Read back through the dataset reader.
+  std::vector<std::string> warnings;
+  DatasetReader reader(o.out_dir, {}, [&](const std::string& w) { warnings.push_back(w); });
+  CHECK(reader.rig().cam0.has_value());
+  CHECK(reader.rig().sonar0.has_value());
+  Measurement m;
+  int imu = 0, frames = 0, scans = 0;
+  TimeNs first_frame = 0;
+  while (reader.next(&m)) {
+    if (const auto* s = std::get_if<ImuSample>(&m)) {
+      const int k = static_cast<int>((s->t_ns - t0) / 5000000LL);
+      CHECK(s->t_ns == t0 + 5000000LL * k);
+      CHECK(s->gyro_radps.x() == Approx(0.001 * k));
+      CHECK(s->accel_mps2.z() == Approx(9.81 + 1e-4 * k));
+      ++imu;
+    } else if (const auto* f = std::get_if<StereoFrame>(&m)) {
+      if (frames == 0) first_frame = f->t_ns;
+      REQUIRE(f->left.rows == 48);
+      REQUIRE(f->left.cols == 64);
+      const int k = static_cast<int>((f->t_ns - t0 - 2000000LL) / 50000000LL);
+      // The mono8 image comes back pixel for pixel (as grey, or as three equal channels).
+      const sensor_msgs::Image ref = mono_image(f->t_ns, k);
+      cv::Mat l1;
+      if (f->left.channels() == 3) cv::extractChannel(f->left, l1, 0);
+      else l1 = f->left;
+      REQUIRE(l1.isContinuous());
+      CHECK(std::memcmp(l1.data, ref.data.data(), ref.data.size()) == 0);
+      ++frames;
+    } else if (const auto* sc = std::get_if<SonarScan>(&m)) {
+      const int k = scans++;
+      const int n = 100 + k;
+      CHECK(static_cast<int>(sc->points_So_m.size()) == n - n / 4);  // NaN returns dropped
+      CHECK(sc->points_So_m[1].x() == Approx(1.01f));
+      CHECK(sc->intensity[2] == Approx(2.0f));
+    }
+  }
+  CHECK(imu == 399);
+  CHECK(frames == 38);
+  CHECK(scans == 5);
+  CHECK(first_frame == t0 + 2000000LL);
+}
+
+TEST_CASE("import-bag: a file that is not a bag, and a topic that is not in it, are errors naming them", "[tools][bag]") {
+  const viso_test::ScopedTempDir tmp("bag_errors");
+  const std::string junk = tmp.dir + "/junk.bag";
+  std::ofstream(junk) << "not a bag\n";
+  BagImportOptions o;
+  o.bag_path = junk;
+  o.out_dir = tmp.dir + "/seq";
+  CHECK_THROWS_WITH(import_bag(o), Catch::Contains("junk.bag: not a readable ROS bag"));
+  const std::string bag_path = tmp.dir + "/imu.bag";
+  {
+    rosbag::Bag bag(bag_path, rosbag::bagmode::Write);
+    sensor_msgs::Imu m;
+    m.header.stamp = ros::Time(100, 0);
+    bag.write("/imu", m.header.stamp, m);
+  }
+  o.bag_path = bag_path;
+  o.sonar_topic = "/sonar";
+  CHECK_THROWS_WITH(import_bag(o), Catch::Contains("topic /sonar is not in the bag (topics: /imu (sensor_msgs/Imu))"));
+  o.sonar_topic = "/imu";
+  CHECK_THROWS_WITH(import_bag(o), Catch::Contains("topic /imu is sensor_msgs/Imu, not sensor_msgs/PointCloud2"));
+  // Without a calibration folder the result says which sensor.yaml files are missing.
+  o.sonar_topic.clear();
+  const BagImportResult r = import_bag(o);
+  REQUIRE(r.missing_sensor_yaml.size() == 1);
+  CHECK(r.missing_sensor_yaml[0].find("imu0/sensor.yaml") != std::string::npos);
+}
+
+#else
+
+TEST_CASE("import-bag: without ROS bag support the command says what to install", "[tools][bag]") {
+  CHECK_FALSE(viso::bag_import_available());
+  viso::BagImportOptions o;
+  o.bag_path = "x.bag";
+  CHECK_THROWS_WITH(viso::import_bag(o), Catch::Contains("librosbag-storage-dev"));
+}
+
+#endif

@@ -1,0 +1,46 @@
+// `viso import-bag BAG --out SEQ [--calib DIR]`: a ROS 1 bag to a EuRoC sequence folder.
+#include <cstdio>
+#include <iostream>
+
+#include "viso/core/csv.h"
+#include "viso/tools/bag_import.h"
+#include "viso/tools/commands.h"
+
+namespace viso::cli {
+
+void register_import(CLI::App& app, ExitCode& rc) {
+  auto* cmd = app.add_subcommand("import-bag", "Convert a ROS 1 bag (Imu, Image / CompressedImage, PointCloud2) to a EuRoC sequence folder");
+  auto o = std::make_shared<BagImportOptions>();
+  cmd->add_option("bag", o->bag_path, "the .bag file")->required();
+  cmd->add_option("--out", o->out_dir, "sequence folder to write")->required();
+  cmd->add_option("--calib", o->calib_dir, "folder with <sensor>/sensor.yaml (or mav0/<sensor>/sensor.yaml) to copy");
+  cmd->add_option("--imu", o->imu_topic, "sensor_msgs/Imu topic (default: the only one)");
+  cmd->add_option("--cam0", o->cam0_topic, "left image topic (default: found by name and type)");
+  cmd->add_option("--cam1", o->cam1_topic, "right image topic");
+  cmd->add_option("--sonar", o->sonar_topic, "sensor_msgs/PointCloud2 topic in the sonar frame (default: the only one)");
+  cmd->add_flag("--bag-time", o->use_bag_time, "use the bag's receive times instead of the header stamps");
+  cmd->add_option("--max-pair-offset", o->max_pair_offset_s, "largest stamp difference of a stereo pair, s (default 0.005)");
+  cmd->callback([o, &rc] {
+    try {
+      const BagImportResult r = import_bag(*o, [](double f, long long n) {
+        std::fprintf(stderr, "\rviso import-bag: %5.1f%%  %lld messages", 100.0 * f, n);
+      });
+      std::fprintf(stderr, "\n");
+      std::printf("viso import-bag: %s -> %s\n", o->bag_path.c_str(), o->out_dir.c_str());
+      for (const BagTopicCount& t : r.topics)
+        std::printf("  %-7s %-32s %-28s messages %lld, written %lld, skipped %lld\n", t.sensor.c_str(), t.topic.c_str(),
+                    t.type.c_str(), t.messages, t.written, t.skipped);
+      if (r.stereo_pairs > 0) std::printf("  stereo pairs %lld\n", r.stereo_pairs);
+      if (!r.warnings.empty()) {
+        std::printf("  %zu warnings:\n", r.warnings.size());
+        for (const auto& w : r.warnings) std::printf("    %s\n", w.c_str());
+      }
+      rc.value = 0;
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "\nviso import-bag: error: %s\n", e.what());
+      rc.value = 2;
+    }
+  });
+}
+
+}  // namespace viso::cli
