@@ -28,6 +28,21 @@ std::vector<ImuSample> still_imu(double seconds, const Mat3& R_WI, const Vec3& b
   return v;
 }
 
+// Feeds the stream; when the filter started, and the last reason it gave for not starting.
+struct InitTrace {
+  TimeNs t_init_ns = 0;
+  std::string last_refusal;
+};
+InitTrace feed_all(Filter& f, const std::vector<ImuSample>& imu) {
+  InitTrace tr;
+  for (const ImuSample& s : imu) {
+    f.feed_imu(s);
+    if (!f.initialized()) tr.last_refusal = f.init_status();
+    if (f.initialized() && tr.t_init_ns == 0) tr.t_init_ns = s.t_ns;
+  }
+  return tr;
+}
+
 }  // namespace
 
 TEST_CASE("static initialiser aligns gravity and the gyro bias while still", "[filter][init]") {
@@ -126,13 +141,9 @@ TEST_CASE("static initialiser: an IMU too noisy for the still limits is told so 
   const auto still = still_imu(8.0, R_true, bg, Vec3::Zero(), noisy, 3);
   FilterParams fp;  // default: fallback after 5 s
   Filter f(fp, noisy);
-  TimeNs t_init = 0;
-  std::string refusal;
-  for (const ImuSample& s : still) {
-    f.feed_imu(s);
-    if (!f.initialized()) refusal = f.init_status();
-    if (f.initialized() && t_init == 0) t_init = s.t_ns;
-  }
+  const InitTrace tr = feed_all(f, still);
+  const TimeNs t_init = tr.t_init_ns;
+  const std::string& refusal = tr.last_refusal;
   INFO(refusal);
   CHECK(refusal.find("moving: accel std") != std::string::npos);
   CHECK(refusal.find("white noise alone is 0.14") != std::string::npos);
@@ -163,13 +174,9 @@ TEST_CASE("static initialiser: another sensor's motion note refuses the still wi
   note.t_to_ns = sec_to_ns(101.5);
   note.reason = "the camera's features moved";
   f.note_motion(note);
-  TimeNs t_init = 0;
-  std::string refusal;
-  for (const ImuSample& s : still) {
-    f.feed_imu(s);
-    if (!f.initialized()) refusal = f.init_status();
-    if (f.initialized() && t_init == 0) t_init = s.t_ns;
-  }
+  const InitTrace tr = feed_all(f, still);
+  const TimeNs t_init = tr.t_init_ns;
+  const std::string& refusal = tr.last_refusal;
   CHECK(refusal == "moving: the camera's features moved");
   REQUIRE(f.initialized());
   // The first 1 s window that starts after the noted motion ends at 102.5 s.
