@@ -44,8 +44,8 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
   // vehicle taken as still while it moves starts with a wrong velocity and a tight prior, which
   // the gate then defends against the camera (a never-still 40 s run with 5x EuRoC's IMU noise,
   // initialised that way, ended 470 m off). So a limit never widens with the IMU's noise; an IMU
-  // whose white noise alone exceeds it is told so, and the fallback (fallback_after_s, wide
-  // priors) starts it instead.
+  // whose white noise alone comes within 80 % of a limit is told so (its still windows then pass
+  // by chance, if at all), and the fallback (fallback_after_s, wide priors) starts it instead.
   const double rate_hz = (n - 1) / params_.window_s;
   const double sa_d = noise_.accelerometer_noise_density * std::sqrt(rate_hz);
   const double sg_d = noise_.gyroscope_noise_density * std::sqrt(rate_hz);
@@ -58,8 +58,7 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
     moving = fmt("moving: gyro std %.4f rad/s > %.4f", g_std.maxCoeff(), params_.max_gyro_std);
     if (sg_d > 0.8 * params_.max_gyro_std)
       moving += fmt(" (the gyroscope's white noise alone is %.4f rad/s at %.0f Hz)", sg_d, rate_hz);
-  }
-  else if (g_mean.norm() > params_.max_gyro_mean)
+  } else if (g_mean.norm() > params_.max_gyro_mean)
     moving = fmt("moving: mean rotation %.3f rad/s > %.3f", g_mean.norm(), params_.max_gyro_mean);
   else if (a_mean.norm() < 5.0 || a_mean.norm() > 15.0)
     moving = fmt("accel norm %.2f m/s^2 is not gravity (limit %.0f..15)", a_mean.norm(), 5.0);
