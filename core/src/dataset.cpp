@@ -1,6 +1,7 @@
 #include "viso/core/dataset.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <condition_variable>
 #include <map>
 #include <filesystem>
@@ -123,8 +124,12 @@ struct DatasetReader::ImuStream {
   SensorCounts* counts;
   std::optional<ImuSample> head;
   TimeNs last_t = std::numeric_limits<TimeNs>::min();
+  TimeNs gap_ns = 0;  // a step longer than this is reported (0: the rate is unknown)
 
-  ImuStream(const std::string& path, WarnFn w, SensorCounts* c) : reader(path), warn(std::move(w)), counts(c) {
+  // rate_hz: the sensor.yaml's rate; a gap of more than 10 of its periods is reported (the rows
+  // are kept: the filter integrates across the gap, which the user should know about).
+  ImuStream(const std::string& path, WarnFn w, SensorCounts* c, double rate_hz)
+      : reader(path), warn(std::move(w)), counts(c), gap_ns(rate_hz > 0 ? sec_to_ns(10.0 / rate_hz) : 0) {
     advance();
   }
   void advance() {
@@ -153,6 +158,12 @@ struct DatasetReader::ImuStream {
         ++counts->skipped;
         continue;
       }
+      if (gap_ns > 0 && last_t != std::numeric_limits<TimeNs>::min() && t - last_t > gap_ns) {
+        char buf[96];
+        std::snprintf(buf, sizeof(buf), "gap of %.3f s in the IMU data before this row (more than 10 periods)",
+                      ns_to_sec(t - last_t));
+        emit(warn, reader.where() + buf);
+      }
       last_t = t;
       ImuSample s;
       s.t_ns = t;
@@ -174,7 +185,7 @@ DatasetReader::DatasetReader(const std::string& seq_dir, DatasetReaderOptions op
   if (!rig_.imu0.imu) throw InputError((imu_dir / "sensor.yaml").string() + ": not an IMU sensor.yaml");
   if (opt_.use_imu) {
     if (!fs::exists(imu_dir / "data.csv")) throw InputError((imu_dir / "data.csv").string() + ": missing");
-    imu_ = std::make_unique<ImuStream>((imu_dir / "data.csv").string(), warn_, &counts_["imu0"]);
+    imu_ = std::make_unique<ImuStream>((imu_dir / "data.csv").string(), warn_, &counts_["imu0"], rig_.imu0.rate_hz);
   }
   auto load_sensor = [&](const std::string& name) -> std::optional<SensorInfo> {
     const fs::path d = mav / name;

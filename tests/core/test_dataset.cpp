@@ -330,3 +330,32 @@ TEST_CASE("decoding ahead on worker threads gives the same measurements, warning
     CHECK(std::equal(part.items.begin(), part.items.end(), inline_read.items.begin()));
   }
 }
+
+TEST_CASE("a gap in the IMU data is reported with its file and line, and its rows are kept", "[dataset]") {
+  const fs::path root = viso_test::process_temp_dir() / "viso_test_imu_gap_seq";
+  fs::remove_all(root);
+  const fs::path mav = root / "mav0";
+  write_text(mav / "imu0" / "sensor.yaml", kImuYaml);  // 200 Hz
+  std::ofstream imu(mav / "imu0" / "data.csv");
+  imu << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+         "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  const TimeNs t0 = 1403715273262142976LL;
+  int rows = 0;
+  for (int i = 0; i <= 200; ++i) {
+    if (i > 60 && i < 120) continue;   // 59 rows missing: a step of 0.3 s
+    if (i > 140 && i < 150) continue;  // a step of 10 periods (50 ms) is not a gap yet
+    imu << t0 + i * 5000000LL << ",0,0,0,0,0,9.81\n";
+    ++rows;
+  }
+  imu.close();
+  std::vector<std::string> warnings;
+  DatasetReader reader(root.string(), {}, [&](const std::string& w) { warnings.push_back(w); });
+  Measurement m;
+  int n = 0;
+  while (reader.next(&m)) n += std::holds_alternative<ImuSample>(m) ? 1 : 0;
+  CHECK(n == rows);
+  REQUIRE(warnings.size() == 1);
+  INFO(warnings[0]);
+  // Row i = 120 is line 63: the header, rows 0..60, then it.
+  CHECK(warnings[0].find("imu0/data.csv:63: gap of 0.300 s in the IMU data") != std::string::npos);
+}
