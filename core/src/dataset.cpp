@@ -262,23 +262,36 @@ DatasetReader::StereoPaths DatasetReader::stereo_paths(size_t cam0_row) const {
 
 namespace {
 
-// The file's own pixels (IMREAD_UNCHANGED); grey: colour converted by bgr_to_grey, the
-// front-end's own conversion, so that grey and colour reads give the same estimate (libpng's
-// grey decoding rounds differently).
-cv::Mat decode_image(const std::string& path, bool grey) {
-  if (path.empty()) return {};
+// The file's own pixels (IMREAD_UNCHANGED) in *image. Colour (8-bit, 3 or 4 channels) with
+// grey: converted by bgr_to_grey, the front-end's own conversion, so that grey and colour reads
+// give the same estimate (libpng's grey decoding rounds differently); with grey_copy: kept, and
+// the converted copy in *grey. An unreadable file leaves *image empty (reported by the caller).
+struct GreyMode {
+  bool grey = false, grey_copy = false;
+};
+void decode_image(const std::string& path, GreyMode mode, cv::Mat* image, cv::Mat* grey) {
+  *image = cv::Mat();
+  *grey = cv::Mat();
+  if (path.empty()) return;
   try {
     cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
-    if (grey && img.depth() == CV_8U && (img.channels() == 3 || img.channels() == 4)) {
-      cv::Mat g;
-      bgr_to_grey(img, &g);
-      return g;
+    const bool colour = img.depth() == CV_8U && (img.channels() == 3 || img.channels() == 4);
+    if (colour && mode.grey) {
+      bgr_to_grey(img, image);
+      return;
     }
-    return img;
+    if (colour && mode.grey_copy) bgr_to_grey(img, grey);
+    *image = std::move(img);
   } catch (const cv::Exception&) {
-    return {};  // reported as unreadable by the caller
+    *image = cv::Mat();
+    *grey = cv::Mat();
   }
 }
+
+// The two images of a stereo row, decoded.
+struct DecodedPair {
+  cv::Mat left, right, left_grey, right_grey;
+};
 
 }  // namespace
 
@@ -287,7 +300,7 @@ cv::Mat decode_image(const std::string& path, bool grey) {
 // row the consumer asks for is always claimed; finished pairs wait in a map keyed by row.
 class DatasetReader::Decoder {
  public:
-  Decoder(const DatasetReader& reader, size_t first, int ahead, int threads, bool grey)
+  Decoder(const DatasetReader& reader, size_t first, int ahead, int threads, GreyMode grey)
       : reader_(reader), ahead_(static_cast<size_t>(std::max(ahead, 1))), grey_(grey), next_row_(first),
         wanted_(first) {
     for (int k = 0; k < std::max(threads, 1); ++k) threads_.emplace_back([this] { loop(); });
@@ -304,15 +317,17 @@ class DatasetReader::Decoder {
   Decoder& operator=(const Decoder&) = delete;
 
   // The decoded pair of cam0 row i (rows before i that were skipped unread are dropped).
-  void take(size_t i, cv::Mat* left, cv::Mat* right) {
+  void take(size_t i, StereoFrame* f) {
     std::unique_lock<std::mutex> lock(mutex_);
     wanted_ = std::max(wanted_, i);
     ready_.erase(ready_.begin(), ready_.lower_bound(i));
     changed_.notify_all();  // room for the workers, which may wait on a full window
     changed_.wait(lock, [&] { return ready_.count(i) > 0; });
     auto it = ready_.find(i);
-    *left = std::move(it->second.first);
-    *right = std::move(it->second.second);
+    f->left = std::move(it->second.left);
+    f->right = std::move(it->second.right);
+    f->left_grey = std::move(it->second.left_grey);
+    f->right_grey = std::move(it->second.right_grey);
     ready_.erase(it);
     wanted_ = i + 1;
     lock.unlock();
@@ -331,11 +346,11 @@ class DatasetReader::Decoder {
         i = next_row_++;
       }
       const StereoPaths p = reader_.stereo_paths(i);
-      std::pair<cv::Mat, cv::Mat> pair;
+      DecodedPair pair;
       std::error_code ec;
       if (!p.right_missing && fs::exists(p.left, ec) && (p.right.empty() || fs::exists(p.right, ec))) {
-        pair.first = decode_image(p.left, grey_);
-        pair.second = decode_image(p.right, grey_);
+        decode_image(p.left, grey_, &pair.left, &pair.left_grey);
+        decode_image(p.right, grey_, &pair.right, &pair.right_grey);
       }
       {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -347,10 +362,10 @@ class DatasetReader::Decoder {
 
   const DatasetReader& reader_;
   const size_t ahead_;
-  const bool grey_;
+  const GreyMode grey_;
   std::mutex mutex_;
   std::condition_variable changed_;
-  std::map<size_t, std::pair<cv::Mat, cv::Mat>> ready_;
+  std::map<size_t, DecodedPair> ready_;
   size_t next_row_;  // the next row a worker claims
   size_t wanted_;    // the row the consumer takes next (at least)
   bool stop_ = false;
@@ -380,12 +395,13 @@ bool DatasetReader::next_stereo(StereoFrame* f) {
       return false;
     }
     if (opt_.load_images) {
+      const GreyMode mode{opt_.grey_images, opt_.grey_copies};
       if (opt_.decode_ahead_frames > 0) {
-        if (!decoder_) decoder_ = std::make_unique<Decoder>(*this, i, opt_.decode_ahead_frames, opt_.decode_threads, opt_.grey_images);
-        decoder_->take(i, &f->left, &f->right);
+        if (!decoder_) decoder_ = std::make_unique<Decoder>(*this, i, opt_.decode_ahead_frames, opt_.decode_threads, mode);
+        decoder_->take(i, f);
       } else {
-        f->left = decode_image(f->left_path, opt_.grey_images);
-        f->right = decode_image(f->right_path, opt_.grey_images);
+        decode_image(f->left_path, mode, &f->left, &f->left_grey);
+        decode_image(f->right_path, mode, &f->right, &f->right_grey);
       }
       if (f->left.empty() || (!f->right_path.empty() && f->right.empty())) {
         emit(warn_, (f->left.empty() ? f->left_path : f->right_path) + ": image unreadable; frame skipped");

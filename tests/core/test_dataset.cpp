@@ -279,6 +279,30 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
     }
     CHECK(seen);
   }
+  // Grey copies: the colour images as they are, and beside them the same grey as a grey read.
+  for (int ahead : {0, 2}) {
+    DatasetReaderOptions o;
+    o.grey_copies = true;
+    o.decode_ahead_frames = ahead;
+    o.decode_threads = 2;
+    DatasetReader g(root.string(), o);
+    bool seen = false;
+    while (g.next(&m)) {
+      auto* f = std::get_if<StereoFrame>(&m);
+      if (!f) continue;
+      seen = true;
+      REQUIRE(f->left.type() == CV_8UC3);
+      REQUIRE(f->left_grey.type() == CV_8UC1);
+      REQUIRE(f->right_grey.type() == CV_8UC1);
+      CHECK(cv::norm(f->left, cv::imread(f->left_path, cv::IMREAD_UNCHANGED), cv::NORM_INF) == 0.0);
+      cv::Mat expect;
+      cv::cvtColor(f->left, expect, cv::COLOR_BGR2GRAY);
+      CHECK(cv::norm(f->left_grey, expect, cv::NORM_INF) == 0.0);
+      cv::cvtColor(f->right, expect, cv::COLOR_BGR2GRAY);
+      CHECK(cv::norm(f->right_grey, expect, cv::NORM_INF) == 0.0);
+    }
+    CHECK(seen);
+  }
 }
 
 TEST_CASE("decoding ahead on worker threads gives the same measurements, warnings and counts", "[dataset]") {

@@ -96,6 +96,12 @@ TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   const auto j = nlohmann::json::parse(in);
   CHECK(j["counts"]["sonar_updates"].get<long long>() > 20);
   CHECK(j["counts"]["visual_updates"].get<long long>() > 100);
+  // Without the map the images are read as grey; with it, as colour with grey copies made by the
+  // reader: the front-end sees the same pixels, and the trajectory is the same, pose for pose.
+  run_mode("viso", false, "viso_nomap");
+  const std::string with_map = viso_test::file_bytes(out / "trajectory.txt");
+  CHECK(with_map.size() > 1000);
+  CHECK(with_map == viso_test::file_bytes(process_dir() / "viso_nomap" / "trajectory.txt"));
 }
 
 TEST_CASE("config/default.yaml is the dump of the defaults and loads back", "[config]") {

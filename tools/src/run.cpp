@@ -159,6 +159,9 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   // Colour is used only to colour the map and the calibration's overlay; otherwise the images
   // are decoded straight to grey, as a mono camera stream would deliver them.
   ro.grey_images = !opt.config.run.build_map && opt.config.calib.sonar_extrinsic_known;
+  // Colour kept for the map or the calibration: the decoding threads also make the grey copies
+  // the front-end tracks on (the same bgr_to_grey it would run, so the estimate is the same).
+  ro.grey_copies = !ro.grey_images && r.mode != "sio";
   DatasetReader reader(opt.sequence, ro, warn);
   System sys(opt.config, reader.rig());
   Trajectory imu_traj;

@@ -91,7 +91,7 @@ void StereoFrontend::reset() {
   have_prev_ = false;
 }
 
-void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool clahe,
+void StereoFrontend::preprocess(const cv::Mat& in, const cv::Mat& in_grey, const std::string& path, bool clahe,
                                 cv::Mat* grey, bool same_maps) {
   const CameraIntrinsics& cam = rig_.cam0();
   const std::string what = path.empty() ? std::string("stereo frame image") : path;
@@ -103,7 +103,9 @@ void StereoFrontend::preprocess(const cv::Mat& in, const std::string& path, bool
                      " but the calibration says " + std::to_string(cam.width) + "x" +
                      std::to_string(cam.height));
   const cv::Mat* g = &in;
-  if (in.channels() != 1) {
+  if (in.channels() != 1 && in_grey.type() == CV_8UC1 && in_grey.size() == in.size()) {
+    g = &in_grey;  // the reader's bgr_to_grey copy: the same pixels as converting here
+  } else if (in.channels() != 1) {
     bgr_to_grey(in, &grey_tmp_);
     g = &grey_tmp_;
   }
@@ -135,10 +137,10 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
 
   auto t0 = Clock::now();
   const bool clahe = p_.use_clahe && p_.clahe_for_tracking;
-  preprocess(frame.left, frame.left_path, clahe, &cur_left_);  // throws before any state changes
+  preprocess(frame.left, frame.left_grey, frame.left_path, clahe, &cur_left_);  // throws before any state changes
   // The left image's tile maps for the right one too (clahe_shared_maps): a point seen by both
   // eyes gets the same grey-level mapping, up to the maps' change over its disparity.
-  preprocess(frame.right, frame.right_path, clahe, &cur_right_, p_.clahe_shared_maps);
+  preprocess(frame.right, frame.right_grey, frame.right_path, clahe, &cur_right_, p_.clahe_shared_maps);
   db_.begin_frame();
   cv::buildOpticalFlowPyramid(cur_left_, cur_pyr_, win_, p_.klt_levels, true);
   cv::buildOpticalFlowPyramid(cur_right_, right_pyr_, win_, p_.klt_levels, p_.stereo_fb_check);

@@ -50,7 +50,8 @@ struct DatasetReaderOptions {
   bool use_cameras = true;
   bool use_sonar = true;
   bool load_images = true;        // false: StereoFrame carries paths only
-  bool grey_images = false;       // 8-bit colour images converted to grey (cv::cvtColor) when read
+  bool grey_images = false;       // 8-bit colour images converted to grey (bgr_to_grey) when read
+  bool grey_copies = false;       // colour images kept, with grey copies in left_grey / right_grey
   // Stereo pairs decoded ahead of next() on worker threads (0: decoded in next()). Decoding
   // PNGs costs more than the estimator on colour sequences; ahead, it overlaps with it. The
   // measurements, warnings and counts are the same either way.

@@ -25,6 +25,10 @@ struct StereoFrame {
   TimeNs t_right_ns = 0;  // right camera timestamp (equal to t_ns for a hardware-synced rig)
   cv::Mat left;           // cam0
   cv::Mat right;          // cam1
+  // Grey copies of colour images (bgr_to_grey), made where the images are decoded when a colour
+  // consumer (the map) needs left and right as they are: the front-end then takes these instead of
+  // converting, as a camera driver delivers mono and colour streams. Empty otherwise.
+  cv::Mat left_grey, right_grey;
   std::string left_path;  // source files, for messages
   std::string right_path;
 };

@@ -83,7 +83,8 @@ class StereoFrontend {
     size_t size() const { return id.size(); }
   };
 
-  void preprocess(const cv::Mat& in, const std::string& path, bool clahe, cv::Mat* grey,
+  // in: the frame's image; in_grey: its grey copy when the reader made one (else empty).
+  void preprocess(const cv::Mat& in, const cv::Mat& in_grey, const std::string& path, bool clahe, cv::Mat* grey,
                   bool same_maps = false);
   void track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out);
   int prune_and_detect();  // returns the number of new features
