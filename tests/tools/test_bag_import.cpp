@@ -220,6 +220,33 @@ TEST_CASE("import-bag: a file that is not a bag, and a topic that is not in it, 
   CHECK(r.missing_sensor_yaml[0].find("imu0/sensor.yaml") != std::string::npos);
 }
 
+TEST_CASE("import-bag: the first 20 skipped messages are named, the rest counted", "[tools][bag]") {
+  const viso_test::ScopedTempDir tmp("bag_many_skips");
+  const std::string bag_path = tmp.dir + "/nan.bag";
+  {
+    rosbag::Bag bag(bag_path, rosbag::bagmode::Write);
+    for (int k = 0; k < 35; ++k) {
+      sensor_msgs::Imu m;
+      m.header.stamp = ros::Time(100, static_cast<std::uint32_t>(k * 5000000));
+      m.linear_acceleration.z = k < 30 ? NAN : 9.81;
+      bag.write("/imu", m.header.stamp, m);
+    }
+  }
+  BagImportOptions o;
+  o.bag_path = bag_path;
+  o.out_dir = tmp.dir + "/seq";
+  const BagImportResult r = import_bag(o);
+  REQUIRE(r.topics.size() == 1);
+  CHECK(r.topics[0].skipped == 30);
+  CHECK(r.topics[0].written == 5);
+  int named = 0;
+  for (const auto& w : r.warnings) named += w.find("non-finite IMU sample") != std::string::npos ? 1 : 0;
+  CHECK(named == 20);
+  bool summary = false;
+  for (const auto& w : r.warnings) summary = summary || w.find("10 more messages skipped") != std::string::npos;
+  CHECK(summary);
+}
+
 #else
 
 TEST_CASE("import-bag: without ROS bag support the command says what to install", "[tools][bag]") {

@@ -280,8 +280,10 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
   auto skip = [&](BagTopicCount& c, long long index, const std::string& why) {
     ++c.skipped;
     ++skips;
-    if (named_skips++ < kNamedSkips)
+    if (named_skips < kNamedSkips) {
+      ++named_skips;
       res.warnings.push_back(o.bag_path + ": " + c.topic + " message " + std::to_string(index) + ": " + why + ", skipped");
+    }
   };
   const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
   auto write_image = [&](int cam, TimeNs t_ns, const cv::Mat& im) {
@@ -309,9 +311,11 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
       BagTopicCount& c = res.topics[idx[older ? cam1 : cam0]];
       ++c.skipped;
       ++skips;
-      if (named_skips++ < kNamedSkips)
+      if (named_skips < kNamedSkips) {
+        ++named_skips;
         res.warnings.push_back(o.bag_path + ": " + c.topic + " image at " + std::to_string(pending[older].front().t_ns) +
                                " ns has no partner within " + std::to_string(o.max_pair_offset_s) + " s, skipped");
+      }
       pending[older].pop_front();
     }
     if (flush) {
@@ -416,8 +420,8 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
   }
   if (stereo) pair_images(true);
   if (progress) progress(1.0, read);
-  if (skips > named_skips && named_skips > kNamedSkips)
-    res.warnings.push_back(o.bag_path + ": " + std::to_string(skips - kNamedSkips) +
+  if (skips > named_skips)
+    res.warnings.push_back(o.bag_path + ": " + std::to_string(skips - named_skips) +
                            " more messages skipped (per topic in the summary)");
 
   // Calibration: sensor.yaml per written sensor, copied from calib_dir.
