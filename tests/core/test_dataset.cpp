@@ -1,6 +1,8 @@
 // The streaming reader on a small EuRoC-layout folder with the quirks of real EuRoC folders
 // (DATASET.md) and with bad input of every kind the reader promises to handle.
 #include <catch2/catch.hpp>
+
+#include <functional>
 #include <opencv2/imgproc.hpp>
 
 #include "../common/process_temp_dir.h"
@@ -257,52 +259,48 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
   CHECK(r.ground_truth().back().T_WI.p.x() == Approx(19.0));
   CHECK(r.rig().cam1->T_BS.p.x() == Approx(0.1));
 
-  // Grey reads (in line and ahead on two threads): cv::cvtColor of the colour image, bit for bit.
-  for (int ahead : {0, 2}) {
-    DatasetReaderOptions o;
-    o.grey_images = true;
-    o.decode_ahead_frames = ahead;
-    o.decode_threads = 2;
-    DatasetReader g(root.string(), o);
-    bool seen = false;
-    while (g.next(&m)) {
-      auto* f = std::get_if<StereoFrame>(&m);
-      if (!f) continue;
-      seen = true;
-      REQUIRE(f->left.type() == CV_8UC1);
-      REQUIRE(f->right.type() == CV_8UC1);
-      cv::Mat expect;
-      cv::cvtColor(cv::imread(f->left_path, cv::IMREAD_UNCHANGED), expect, cv::COLOR_BGR2GRAY);
-      CHECK(cv::norm(f->left, expect, cv::NORM_INF) == 0.0);
-      cv::cvtColor(cv::Mat(10, 10, CV_8UC3, cv::Scalar(4, 5, 6)), expect, cv::COLOR_BGR2GRAY);
-      CHECK(cv::norm(f->right, expect, cv::NORM_INF) == 0.0);
+  // Every stereo frame of the folder, read in line and ahead on two threads with the given
+  // grey options; at least one frame must come.
+  auto for_each_frame = [&](bool grey_images, bool grey_copies, const std::function<void(const StereoFrame&)>& check) {
+    for (int ahead : {0, 2}) {
+      DatasetReaderOptions o;
+      o.grey_images = grey_images;
+      o.grey_copies = grey_copies;
+      o.decode_ahead_frames = ahead;
+      o.decode_threads = 2;
+      DatasetReader g(root.string(), o);
+      bool seen = false;
+      while (g.next(&m)) {
+        if (const auto* f = std::get_if<StereoFrame>(&m)) {
+          seen = true;
+          check(*f);
+        }
+      }
+      CHECK(seen);
     }
-    CHECK(seen);
-  }
+  };
+  // Grey reads: cv::cvtColor of the colour image, bit for bit.
+  for_each_frame(true, false, [](const StereoFrame& f) {
+    REQUIRE(f.left.type() == CV_8UC1);
+    REQUIRE(f.right.type() == CV_8UC1);
+    cv::Mat expect;
+    cv::cvtColor(cv::imread(f.left_path, cv::IMREAD_UNCHANGED), expect, cv::COLOR_BGR2GRAY);
+    CHECK(cv::norm(f.left, expect, cv::NORM_INF) == 0.0);
+    cv::cvtColor(cv::Mat(10, 10, CV_8UC3, cv::Scalar(4, 5, 6)), expect, cv::COLOR_BGR2GRAY);
+    CHECK(cv::norm(f.right, expect, cv::NORM_INF) == 0.0);
+  });
   // Grey copies: the colour images as they are, and beside them the same grey as a grey read.
-  for (int ahead : {0, 2}) {
-    DatasetReaderOptions o;
-    o.grey_copies = true;
-    o.decode_ahead_frames = ahead;
-    o.decode_threads = 2;
-    DatasetReader g(root.string(), o);
-    bool seen = false;
-    while (g.next(&m)) {
-      auto* f = std::get_if<StereoFrame>(&m);
-      if (!f) continue;
-      seen = true;
-      REQUIRE(f->left.type() == CV_8UC3);
-      REQUIRE(f->left_grey.type() == CV_8UC1);
-      REQUIRE(f->right_grey.type() == CV_8UC1);
-      CHECK(cv::norm(f->left, cv::imread(f->left_path, cv::IMREAD_UNCHANGED), cv::NORM_INF) == 0.0);
-      cv::Mat expect;
-      cv::cvtColor(f->left, expect, cv::COLOR_BGR2GRAY);
-      CHECK(cv::norm(f->left_grey, expect, cv::NORM_INF) == 0.0);
-      cv::cvtColor(f->right, expect, cv::COLOR_BGR2GRAY);
-      CHECK(cv::norm(f->right_grey, expect, cv::NORM_INF) == 0.0);
-    }
-    CHECK(seen);
-  }
+  for_each_frame(false, true, [](const StereoFrame& f) {
+    REQUIRE(f.left.type() == CV_8UC3);
+    REQUIRE(f.left_grey.type() == CV_8UC1);
+    REQUIRE(f.right_grey.type() == CV_8UC1);
+    CHECK(cv::norm(f.left, cv::imread(f.left_path, cv::IMREAD_UNCHANGED), cv::NORM_INF) == 0.0);
+    cv::Mat expect;
+    cv::cvtColor(f.left, expect, cv::COLOR_BGR2GRAY);
+    CHECK(cv::norm(f.left_grey, expect, cv::NORM_INF) == 0.0);
+    cv::cvtColor(f.right, expect, cv::COLOR_BGR2GRAY);
+    CHECK(cv::norm(f.right_grey, expect, cv::NORM_INF) == 0.0);
+  });
 }
 
 TEST_CASE("decoding ahead on worker threads gives the same measurements, warnings and counts", "[dataset]") {

@@ -277,13 +277,18 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
 
   int named_skips = 0;
   long long skips = 0;
-  auto skip = [&](BagTopicCount& c, long long index, const std::string& why) {
+  // A skipped message: counted on its topic, and named in the warnings while fewer than
+  // kNamedSkips have been.
+  auto skip_named = [&](BagTopicCount& c, const std::string& what) {
     ++c.skipped;
     ++skips;
     if (named_skips < kNamedSkips) {
       ++named_skips;
-      res.warnings.push_back(o.bag_path + ": " + c.topic + " message " + std::to_string(index) + ": " + why + ", skipped");
+      res.warnings.push_back(o.bag_path + ": " + c.topic + " " + what + ", skipped");
     }
+  };
+  auto skip = [&](BagTopicCount& c, long long index, const std::string& why) {
+    skip_named(c, "message " + std::to_string(index) + ": " + why);
   };
   const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
   auto write_image = [&](int cam, TimeNs t_ns, const cv::Mat& im) {
@@ -308,14 +313,9 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
         continue;
       }
       const int older = a.t_ns < b.t_ns ? 0 : 1;
-      BagTopicCount& c = res.topics[idx[older ? cam1 : cam0]];
-      ++c.skipped;
-      ++skips;
-      if (named_skips < kNamedSkips) {
-        ++named_skips;
-        res.warnings.push_back(o.bag_path + ": " + c.topic + " image at " + std::to_string(pending[older].front().t_ns) +
-                               " ns has no partner within " + std::to_string(o.max_pair_offset_s) + " s, skipped");
-      }
+      skip_named(res.topics[idx[older ? cam1 : cam0]], "image at " + std::to_string(pending[older].front().t_ns) +
+                                                           " ns has no partner within " +
+                                                           std::to_string(o.max_pair_offset_s) + " s");
       pending[older].pop_front();
     }
     if (flush) {
