@@ -120,6 +120,7 @@ sonar:  # sonar front-end and updater (paper III-C)
     bearing_sigma_rad: 0.004  # sonar bearing noise, 1 sigma [rad]
     max_curvature_per_m: 0  # largest surface curvature kept [1/m] (0: tangent planes only)
     curvature_min_f: 10  # F statistic of the quadric against the plane needed to keep the curvature
+    beam_position: true  # feature position from the returns whose beams cross the voxel (false: the returns inside it)
     world_grid: false  # voxels aligned with the world frame at the predicted pose (false: the sonar frame)
   keyframes:  # sonar keyframes
     max_keyframes: 4  # sonar keyframes kept (K)

@@ -64,6 +64,49 @@ Eigen::Matrix3d fit_curvature(const std::vector<Eigen::Vector3f>& pts, const std
   return V * kappa.asDiagonal() * V.transpose();
 }
 
+// The returns of the neighbourhood whose beams (from the sonar origin o) cross the plane through
+// m with normal n inside the voxel `key`: the mean of the crossings moved along n by the mean
+// offset of the returns from the plane, and the crossings' scatter, both relative to `ref`.
+// A crossing is x = o + s (p - o) with s = n.(m - o) / n.(p - o); beams within about 6 deg of
+// the plane (|n.(p - o)| < 0.1 |p - o|) are left out.
+struct BeamPosition {
+  Eigen::Vector3d mean_d = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+  int count = 0;
+};
+
+BeamPosition beam_position(const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint32_t>& order,
+                           const std::vector<VoxelGrid::Cell>& cells, const int* nb, int n_nb, const VoxelGrid& grid,
+                           const Eigen::Vector3i& key, const Eigen::Vector3d& o, const Eigen::Vector3d& m,
+                           const Eigen::Vector3d& n, const Eigen::Vector3d& ref) {
+  BeamPosition bp;
+  const double n_m = n.dot(m - o);
+  const double inv_L = 1.0 / grid.voxel_m();
+  const Eigen::Vector3d lo = key.cast<double>();  // the voxel in voxel units: [lo, lo + 1)
+  Eigen::Vector3d sx = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sxx = Eigen::Matrix3d::Zero();
+  double s_off = 0.0;
+  for (int k = 0; k < n_nb; ++k)
+    for (std::uint32_t j = cells[nb[k]].begin; j < cells[nb[k]].end; ++j) {
+      const Eigen::Vector3d d = pts[order[j]].cast<double>() - o;
+      const double n_d = n.dot(d);
+      if (!(n_d * n_d >= 0.01 * d.squaredNorm())) continue;
+      const Eigen::Vector3d x = o + d * (n_m / n_d);
+      const Eigen::Vector3d u = x * inv_L - lo;
+      if (!(u.minCoeff() >= 0.0 && u.maxCoeff() < 1.0)) continue;
+      const Eigen::Vector3d dx = x - ref;
+      sx += dx;
+      sxx.noalias() += dx * dx.transpose();
+      s_off += n_d - n_m;  // n.(p - x)
+      ++bp.count;
+    }
+  if (bp.count == 0) return bp;
+  const Eigen::Vector3d mx = sx / bp.count;
+  bp.mean_d = mx + n * (s_off / bp.count);
+  bp.spread = sxx / bp.count - mx * mx.transpose();
+  return bp;
+}
+
 }  // namespace
 
 std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Vector3f>& points_So,
@@ -159,6 +202,24 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     // part of the uncertainty of the mean (mostly tangential on a plane); the sensor noise
     // averages over the voxel's points.
     Eigen::Matrix3d spread = v2 / n_voxel - mean_v * mean_v.transpose();
+    int n_pos = n_voxel;
+    double var_n = -1.0;  // variance along the normal, when the beams chose the returns
+    if (prm.beam_position) {
+      const BeamPosition bp = beam_position(pts, order, cells, nb, n_nb, grid, cell.key, o_G, o + mean_nb, f.n_So, o);
+      // A voxel that the plane crosses in fewer places holds returns pushed in from other
+      // voxels' beams (the range errors thicken the surface): no feature of its own.
+      if (bp.count < prm.min_voxel_points) continue;
+      f.p_So = o + bp.mean_d;
+      spread = bp.spread;
+      n_pos = bp.count;
+      // The returns' mean offset from the plane (sigma^2 / count, sigma^2 = l3 per return), and
+      // the plane's tilt error carried to the feature's tangent offset t from the plane's centre:
+      // sigma^2 / N (t1^2 / l1 + t2^2 / l2), the plane's prediction variance there.
+      const Eigen::Vector3d t = bp.mean_d - mean_nb;
+      const Eigen::Vector3d u1 = es.eigenvectors().col(1), u2 = es.eigenvectors().col(2);
+      const double tilt = ev(1) > 0.0 ? std::pow(u1.dot(t), 2) / ev(1) + std::pow(u2.dot(t), 2) / ev(2) : 0.0;
+      var_n = ev(0) / bp.count + ev(0) / count * tilt;
+    }
     if (T_GSo) {  // back to the sonar frame
       const Eigen::Matrix3d& R = T_GSo->R;
       f.p_So = R.transpose() * (f.p_So - T_GSo->p);
@@ -166,8 +227,18 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
       f.curvature_So = R.transpose() * f.curvature_So * R;
       spread = R.transpose() * spread * R;
     }
-    f.cov_So = spread + sonar_noise_covariance(f.p_So, prm.range_sigma_m, prm.bearing_sigma_rad) / n_voxel;
+    const Eigen::Matrix3d noise = sonar_noise_covariance(f.p_So, prm.range_sigma_m, prm.bearing_sigma_rad) / n_pos;
+    if (var_n >= 0.0) {
+      // Tangentially the crossings' spread and the sensor noise; along the normal the returns'
+      // scatter about the plane over their number, at least the sensor noise.
+      const Eigen::Vector3d& n = f.n_So;
+      const Eigen::Matrix3d P_t = Eigen::Matrix3d::Identity() - n * n.transpose();
+      f.cov_So = P_t * (spread + noise) * P_t + std::max(var_n, n.dot(noise * n)) * n * n.transpose();
+    } else {
+      f.cov_So = spread + noise;
+    }
     f.num_voxel_points = n_voxel;
+    f.num_position_points = n_pos;
     f.num_neighborhood_points = count;
     out.push_back(f);
   }

@@ -235,6 +235,89 @@ TEST_CASE("surface curvature on a cylinder and a plane", "[sonar][features]") {
   CHECK(curved < 0.05 * fp.size());
 }
 
+namespace {
+
+// A scan of one plane in which each beam's echo comes from a random direction inside its
+// footprint (Gaussian, sigma footprint_rad about the axis) and is placed on the beam's axis at
+// that echo's range, plus range noise: a return's error is along its beam, several centimetres on
+// an oblique surface. No echo beyond 65 deg incidence or 10 m.
+SonarScan footprint_scan(const Plane& pl, double footprint_rad, double range_sigma_m, std::mt19937* rng) {
+  std::normal_distribution<double> N(0.0, 1.0);
+  SonarScan s;
+  for (int py = 0; py < 64; ++py)
+    for (int px = 0; px < 256; ++px) {
+      const Vec3 b = range_pixel_to_point(px, py, 1.0f, 256, 64, 90.0, 40.0).cast<double>().normalized();
+      Vec3 e1 = b.cross(Vec3::UnitZ()).normalized();
+      const Vec3 e2 = b.cross(e1);
+      const Vec3 d = (b + footprint_rad * (N(*rng) * e1 + N(*rng) * e2)).normalized();
+      const double den = pl.n.dot(d);
+      if (!(den > std::cos(65.0 * M_PI / 180.0))) continue;  // no echo beyond 65 deg incidence
+      const double t = pl.d / den;
+      if (t < 0.5 || t > 10.0) continue;
+      s.points_So_m.push_back(((t + range_sigma_m * N(*rng)) * b).cast<float>());
+    }
+  return s;
+}
+
+struct PlaneErrors {
+  double median_m = 0.0;  // median distance of the features from the plane
+  double mad_z = 0.0;     // 1.4826 median |z|, z = that distance over the feature's sigma
+  double beyond_3 = 0.0;  // fraction with |z| > 3
+  std::size_t n = 0;
+};
+
+PlaneErrors plane_errors(const Plane& pl, const SurfaceFeatureParams& prm, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<double> err, z;
+  for (int scan = 0; scan < 8; ++scan) {
+    const SonarScan s = footprint_scan(pl, 0.8 * M_PI / 180.0, 0.01, &rng);
+    for (const SurfaceFeature& f : extract_surface_features(s.points_So_m, prm)) {
+      const double e = pl.n.dot(f.p_So) - pl.d;
+      err.push_back(std::abs(e));
+      z.push_back(std::abs(e) / std::sqrt(pl.n.dot(f.cov_So * pl.n)));
+    }
+  }
+  PlaneErrors e;
+  e.n = err.size();
+  if (e.n == 0) return e;
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  e.median_m = median(err);
+  e.mad_z = 1.4826 * median(z);
+  e.beyond_3 = static_cast<double>(std::count_if(z.begin(), z.end(), [](double x) { return x > 3.0; })) / e.n;
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("beam-chosen feature positions on an oblique plane seen through a beam footprint", "[sonar][features]") {
+  // A floor 2 m below a sonar tilted 30 deg down, and a wall at 45 deg to its axis, seen at up to 65 deg
+  // incidence: with a 0.8 deg footprint a return is off by up to r tan(incidence) 0.014 along its
+  // beam, a few centimetres.
+  const std::array<Plane, 2> planes = {Plane{Vec3(0.5, 0.0, -std::sqrt(0.75)), 2.0},
+                                       Plane{Vec3(1.0, 1.0, 0.0).normalized(), 5.0}};
+  for (const Plane& pl : planes) {
+    SurfaceFeatureParams on, off;
+    off.beam_position = false;
+    const PlaneErrors b = plane_errors(pl, on, 11), v = plane_errors(pl, off, 11);
+    CAPTURE(pl.n.transpose(), b.median_m, b.mad_z, b.beyond_3, b.n, v.median_m, v.mad_z, v.beyond_3, v.n);
+    REQUIRE(b.n > 500);
+    // The voxel's mean is off the plane where the footprint's errors move returns through the
+    // voxel's faces; the returns chosen by their beams are not.
+    CHECK(b.median_m < 0.5 * v.median_m);
+    // And the stated variance along the normal fits the error (independent returns over their
+    // number): |z| about as for a normal variable, few beyond 3 sigma. The voxels' means have a
+    // heavy tail beyond their stated sigma (10-12 % beyond 3 sigma): checked too, so that the
+    // test shows what beam_position changes.
+    CHECK(b.mad_z > 0.7);
+    CHECK(b.mad_z < 1.4);
+    CHECK(b.beyond_3 < 0.02);
+    CHECK(v.beyond_3 > 0.05);
+  }
+}
+
 TEST_CASE("scattered noise gives no features", "[sonar][features]") {
   std::mt19937 rng(4);
   std::uniform_real_distribution<float> u(-5.0f, 5.0f);

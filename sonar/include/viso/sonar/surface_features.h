@@ -4,7 +4,8 @@
 // neighbourhood holds more than a threshold of points. The feature is the mean of the voxel's
 // points, its descriptor the PCA normal of the neighbourhood (eigenvector of the smallest
 // eigenvalue), with the planarity (l2 - l3) / l1 (l1 >= l2 >= l3 the eigenvalues).
-// Beyond the paper: a quadric height field fitted to the neighbourhood over the PCA tangent plane
+// Beyond the paper, the returns that make a feature's position are chosen by their beams, not by
+// where their ranges put them (beam_position below), and a quadric height field fitted to the neighbourhood over the PCA tangent plane
 // gives the surface's curvature, so that a point-to-plane residual can follow a curved surface
 // instead of its tangent plane (see point_to_plane_residual).
 #include <Eigen/Core>
@@ -41,6 +42,22 @@ struct SurfaceFeatureParams {
   // is less accurate on 4 of 5 simulated 60 s sequences (tank_normal 0.037 -> 0.055 %, tank_dark
   // 0.196 -> 0.258 %, lake 0.084 -> 0.122 %), for a reason not yet understood.
   bool world_grid = false;
+  // The feature's position from the returns whose beams cross the voxel, not from the returns
+  // that fall into it. A sonar return lies on its beam's axis at the range of an echo from
+  // somewhere inside the beam's footprint, so its error is along the beam; where the surface is
+  // oblique that error is several centimetres (the range changes across the footprint by about
+  // r tan(incidence) times the beam width), and it moves returns into or out of a voxel through
+  // its faces: the voxel's mean is then off the surface by an amount that depends on how the voxel
+  // cuts the surface and on the incidence, changes from scan to scan, and is shared by its points.
+  // With beam_position the returns are chosen by where their beams cross the neighbourhood's PCA
+  // plane (the beam alone decides, not the range): the feature is the mean of those crossings,
+  // moved along the normal by the mean offset of their returns from the plane, and its variance
+  // along the normal is the neighbourhood's scatter about the plane (per return) over their
+  // number. Each beam crosses the plane once, so the features' errors are independent.
+  // Measured on the simulator's tank (0.8 deg footprint, scan pairs 1 s apart registered at their
+  // true poses): rotation error 0.37 -> 0.15 deg RMS. A voxel crossed by fewer than
+  // min_voxel_points beams gives no feature: its returns were pushed in from other voxels' beams.
+  bool beam_position = true;
 
   template <class V>
   void visit(V& v) {
@@ -52,12 +69,14 @@ struct SurfaceFeatureParams {
     v("bearing_sigma_rad", bearing_sigma_rad, "sonar bearing noise, 1 sigma [rad]");
     v("max_curvature_per_m", max_curvature_per_m, "largest surface curvature kept [1/m] (0: tangent planes only)");
     v("curvature_min_f", curvature_min_f, "F statistic of the quadric against the plane needed to keep the curvature");
+    v("beam_position", beam_position,
+      "feature position from the returns whose beams cross the voxel (false: the returns inside it)");
     v("world_grid", world_grid, "voxels aligned with the world frame at the predicted pose (false: the sonar frame)");
   }
 };
 
 struct SurfaceFeature {
-  Eigen::Vector3d p_So = Eigen::Vector3d::Zero();  // mean of the voxel's points, sonar frame [m]
+  Eigen::Vector3d p_So = Eigen::Vector3d::Zero();  // position on the surface, sonar frame [m] (beam_position)
   Eigen::Vector3d n_So = Eigen::Vector3d::UnitX();  // unit PCA normal, oriented towards the sonar
   double planarity = 0.0;                           // (l2 - l3) / l1 of the neighbourhood
   // Second fundamental form in the sonar frame [1/m]: near p_So the surface is the set of
@@ -67,6 +86,7 @@ struct SurfaceFeature {
   Eigen::Matrix3d cov_So = Eigen::Matrix3d::Zero();  // covariance of p_So [m^2] (noise + spread)
   int num_voxel_points = 0;
   int num_neighborhood_points = 0;
+  int num_position_points = 0;  // returns whose beams cross the voxel (beam_position), else num_voxel_points
 };
 
 // Covariance of one sonar return at p_So: range noise along the beam, bearing noise across it.
