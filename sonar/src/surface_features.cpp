@@ -75,7 +75,8 @@ struct BeamPosition {
   int count = 0;
 };
 
-BeamPosition beam_position(const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint32_t>& order,
+// rel_o: the points minus o, in the grid's cell order (contiguous per cell).
+BeamPosition beam_position(const std::vector<Eigen::Vector3d>& rel_o,
                            const std::vector<VoxelGrid::Cell>& cells, const int* nb, int n_nb, const VoxelGrid& grid,
                            const Eigen::Vector3i& key, const Eigen::Vector3d& o, const Eigen::Vector3d& m,
                            const Eigen::Vector3d& n, const Eigen::Vector3d& ref) {
@@ -88,7 +89,7 @@ BeamPosition beam_position(const std::vector<Eigen::Vector3f>& pts, const std::v
   double s_off = 0.0;
   for (int k = 0; k < n_nb; ++k)
     for (std::uint32_t j = cells[nb[k]].begin; j < cells[nb[k]].end; ++j) {
-      const Eigen::Vector3d d = pts[order[j]].cast<double>() - o;
+      const Eigen::Vector3d& d = rel_o[j];
       const double n_d = n.dot(d);
       if (!(n_d * n_d >= 0.01 * d.squaredNorm())) continue;
       const Eigen::Vector3d x = o + d * (n_m / n_d);
@@ -128,6 +129,11 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
   const auto& cells = grid.cells();
   const auto& order = grid.order();
   out.reserve(cells.size() / 2);
+  std::vector<Eigen::Vector3d> rel_o;  // for beam_position: points - o_G in cell order
+  if (prm.beam_position) {
+    rel_o.resize(pts.size());
+    for (std::size_t j = 0; j < pts.size(); ++j) rel_o[j] = pts[order[j]].cast<double>() - o_G;
+  }
   // Per-cell moments about the cell's first point, computed once: a voxel's neighbourhood
   // moments are then the sum of its 27 cells' moments moved to its own first point,
   // S1 + n d and S2 + d S1^T + S1 d^T + n d d^T for the shift d, instead of a pass over the
@@ -205,7 +211,7 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     int n_pos = n_voxel;
     double var_n = -1.0;  // variance along the normal, when the beams chose the returns
     if (prm.beam_position) {
-      const BeamPosition bp = beam_position(pts, order, cells, nb, n_nb, grid, cell.key, o_G, o + mean_nb, f.n_So, o);
+      const BeamPosition bp = beam_position(rel_o, cells, nb, n_nb, grid, cell.key, o_G, o + mean_nb, f.n_So, o);
       // A voxel that the plane crosses in fewer places holds returns pushed in from other
       // voxels' beams (the range errors thicken the surface): no feature of its own.
       if (bp.count < prm.min_voxel_points) continue;
