@@ -209,7 +209,7 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     // averages over the voxel's points.
     Eigen::Matrix3d spread = v2 / n_voxel - mean_v * mean_v.transpose();
     int n_pos = n_voxel;
-    double var_n = -1.0;  // variance along the normal, when the beams chose the returns
+    double var_n = 0.0;  // variance along the normal (beam_position)
     if (prm.beam_position) {
       const BeamPosition bp = beam_position(rel_o, cells, nb, n_nb, grid, cell.key, o_G, o + mean_nb, f.n_So, o);
       // A voxel that the plane crosses in fewer places holds returns pushed in from other
@@ -234,7 +234,7 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
       spread = R.transpose() * spread * R;
     }
     const Eigen::Matrix3d noise = sonar_noise_covariance(f.p_So, prm.range_sigma_m, prm.bearing_sigma_rad) / n_pos;
-    if (var_n >= 0.0) {
+    if (prm.beam_position) {
       // Tangentially the crossings' spread and the sensor noise; along the normal the returns'
       // scatter about the plane over their number, at least the sensor noise.
       const Eigen::Vector3d& n = f.n_So;
