@@ -213,6 +213,10 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   r.timings.push_back({"imu", sys.imu_timing()});
   if (const auto* v = sys.visual()) {
     r.timings.push_back({"visual_frontend", v->frontend_timing()});
+    r.timings.push_back({"visual_frontend.preprocess", v->frontend_preprocess_timing()});
+    r.timings.push_back({"visual_frontend.temporal", v->frontend_temporal_timing()});
+    r.timings.push_back({"visual_frontend.detect", v->frontend_detect_timing()});
+    r.timings.push_back({"visual_frontend.stereo", v->frontend_stereo_timing()});
     r.timings.push_back({"visual_update", v->update_timing()});
   }
   if (sys.sonar()) {

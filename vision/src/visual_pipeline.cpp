@@ -77,6 +77,11 @@ filter::UpdateResult VisualPipeline::process(filter::Filter& f, const StereoFram
     ScopedTimer t(&frontend_ms_);
     frontend_.process(frame, R_prior, &tracks_);
   }
+  const FrontendTimings& ft = frontend_.last_timings();
+  fe_preprocess_ms_.add_ms(ft.preprocess_ms);
+  fe_temporal_ms_.add_ms(ft.temporal_ms + ft.ransac_ms);
+  fe_detect_ms_.add_ms(ft.detect_ms);
+  fe_stereo_ms_.add_ms(ft.stereo_ms);
   have_prev_ = true;
   prev_t_ns_ = frame.t_ns;
 

@@ -58,6 +58,12 @@ class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
   const StereoFrontend& frontend() const { return frontend_; }
   const TimingStats& frontend_timing() const { return frontend_ms_; }
   const TimingStats& update_timing() const { return update_ms_; }
+  // Parts of the front-end per frame (thread CPU ms, FrontendTimings): CLAHE and pyramids,
+  // temporal KLT with its checks and RANSAC, grid pruning and detection, stereo matching.
+  const TimingStats& frontend_preprocess_timing() const { return fe_preprocess_ms_; }
+  const TimingStats& frontend_temporal_timing() const { return fe_temporal_ms_; }
+  const TimingStats& frontend_detect_timing() const { return fe_detect_ms_; }
+  const TimingStats& frontend_stereo_timing() const { return fe_stereo_ms_; }
   bool vision_lost() const { return lost_; }
   const std::vector<VisionEvent>& events() const { return events_; }
   long long weak_frames() const { return weak_frames_total_; }
@@ -74,6 +80,7 @@ class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
   TimeNs prev_t_ns_ = 0;
   FrameTracks tracks_;
   TimingStats frontend_ms_, update_ms_;
+  TimingStats fe_preprocess_ms_, fe_temporal_ms_, fe_detect_ms_, fe_stereo_ms_;
   int weak_run_ = 0;
   long long weak_frames_total_ = 0;
   bool lost_ = false;
