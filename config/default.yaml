@@ -121,7 +121,7 @@ sonar:  # sonar front-end and updater (paper III-C)
     max_curvature_per_m: 0  # largest surface curvature kept [1/m] (0: tangent planes only)
     curvature_min_f: 10  # F statistic of the quadric against the plane needed to keep the curvature
     beam_position: true  # feature position from the returns whose beams cross the voxel (false: the returns inside it)
-    world_grid: false  # voxels aligned with the world frame at the predicted pose (false: the sonar frame)
+    world_grid: true  # voxels aligned with the world frame at the predicted pose (false: the sonar frame)
   keyframes:  # sonar keyframes
     max_keyframes: 4  # sonar keyframes kept (K)
     min_translation_m: 0.3  # keyframe distance [m]
@@ -159,6 +159,8 @@ sonar:  # sonar front-end and updater (paper III-C)
   pair_sigma_m: 0  # error shared by a scan pair's rows, translation, 1 sigma [m]
   pair_sigma_sio_m: 0  # the same in SIO mode (no camera) [m]
   min_inliers: 15  # inliers needed from a keyframe
+  max_condition: 10  # a scan pair tells nothing along motions it constrains this many times worse (sigma) than its best one (0: off)
+  max_condition_sio: 20  # the same in SIO mode (no camera)
 health:  # when the sonar is declared lost and the estimate diverged
   sonar_lost_after_scans: 10  # scans in a row without an applied sonar update before the sonar is declared lost
   max_speed_mps: 5  # an estimated speed above this means the estimate has diverged, m/s

@@ -36,6 +36,52 @@ Eigen::Matrix<double, 6, 6> scan_anchor_noise_I(const std::vector<SurfaceFeature
   return es.eigenvectors() * d.asDiagonal() * es.eigenvectors().transpose();
 }
 
+namespace {
+
+// Degeneracy-aware rows (after Zhang, Kaess and Singh, "On degeneracy of optimization-based state
+// estimation problems", ICRA 2016, applied to a filter update): the whitened rows of one scan pair
+// (rows row0 .. row0 + m of ls) inform the current clone's error [dtheta, dp] through
+// H_i = ls.H(rows, col_i .. col_i + 6), with information I = H_i^T H_i. Scaled to metres,
+// I' = S^-1 I S^-1 with S = diag(rho I3, I3) and rho the RMS distance of the pair's current features
+// from the IMU (a rotation dtheta moves them by about rho |dtheta|). A direction v' of I' whose
+// eigenvalue is below lambda_max / max_condition^2 is constrained more than max_condition times
+// worse than the best one: the scene is (nearly) a corridor, a floor or a single wall along it,
+// and what the rows say there comes from few features on small or curved structure, where the
+// tangent-plane residual's unmodelled errors (the surface's sagitta between matched features,
+// the beam footprint) are the same for every scan of the stretch and the filter would take them
+// for motion. Those directions are projected out of the pair's rows: with q = H_i S^-1 v' / |.|
+// (orthogonal for distinct eigenvectors), H <- H - q q^T H and r <- r - q q^T r, which leaves
+// the other directions' information and the whitened noise of the rest unchanged; the IMU
+// carries the state along the dropped directions, and its covariance grows there as it should.
+void project_out_degenerate(filter::LinearSystem& ls, int row0, int m, int col_i, const Pose& T_ISo,
+                            const std::vector<SurfaceFeature>& f_i, const std::vector<Correspondence>& corrs,
+                            double max_condition, SonarSystemStats* st) {
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  double rho2 = 0.0;
+  for (const Correspondence& c : corrs) rho2 += (T_ISo.R * f_i[c.cur].p_So + T_ISo.p).squaredNorm();
+  const double rho = corrs.empty() ? 1.0 : std::max(std::sqrt(rho2 / static_cast<double>(corrs.size())), 1e-3);
+  const Eigen::MatrixXd Hi = ls.H.block(row0, col_i, m, 6);
+  Eigen::Matrix<double, 6, 1> s_inv;
+  s_inv << Eigen::Vector3d::Constant(1.0 / rho), Eigen::Vector3d::Ones();
+  const Mat6 I = Hi.transpose() * Hi;
+  const Mat6 I_m = s_inv.asDiagonal() * I * s_inv.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Mat6> es(0.5 * (I_m + I_m.transpose()));
+  const double lambda_max = es.eigenvalues().maxCoeff();
+  if (!(lambda_max > 0.0)) return;
+  for (int a = 0; a < 6; ++a) {
+    if (es.eigenvalues()(a) >= lambda_max / (max_condition * max_condition)) continue;
+    Eigen::VectorXd q = Hi * (s_inv.asDiagonal() * es.eigenvectors().col(a));
+    const double norm = q.norm();
+    if (!(norm > 0.0)) continue;  // no row sees this direction at all: nothing to remove
+    q /= norm;
+    ls.H.middleRows(row0, m) -= q * (q.transpose() * ls.H.middleRows(row0, m));
+    ls.r.segment(row0, m) -= q * q.dot(ls.r.segment(row0, m));
+    ++st->degenerate_directions;
+  }
+}
+
+}  // namespace
+
 filter::LinearSystem build_sonar_system(const filter::State& state, const filter::PoseBlock& clone_i,
                                         const std::vector<SurfaceFeature>& f_i,
                                         const std::vector<SonarPairObservation>& pairs,
@@ -127,22 +173,26 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
       row += dim;
     }
     const int m = row - row0;
-    if (k_sh == 0 || m == 0) continue;
-    // After the per-row whitening the pair's noise is I + U U^T. With U^T U = V Lambda V^T and
-    // Q = U V Lambda^-1/2 (orthonormal columns), I + U U^T = I + Q Lambda Q^T, and
-    // W = I + Q ((1 + Lambda)^-1/2 - 1) Q^T satisfies W^T W = (I + U U^T)^-1: W whitens the
-    // pair at O(m k) cost per column instead of an m x m Cholesky.
-    const Eigen::MatrixXd Um = U.topRows(m);
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Um.transpose() * Um);
-    const double lambda_max = es.eigenvalues().maxCoeff();
-    for (int a = 0; a < k_sh; ++a) {
-      const double lambda = es.eigenvalues()(a);
-      if (!(lambda > 1e-12 * std::max(1.0, lambda_max))) continue;  // no row sees this direction
-      const Eigen::VectorXd q = Um * es.eigenvectors().col(a) / std::sqrt(lambda);
-      const double shrink = 1.0 / std::sqrt(1.0 + lambda) - 1.0;
-      ls.H.middleRows(row0, m) += shrink * q * (q.transpose() * ls.H.middleRows(row0, m));
-      ls.r.segment(row0, m) += shrink * q * q.dot(ls.r.segment(row0, m));
+    if (m == 0) continue;
+    if (k_sh > 0) {
+      // After the per-row whitening the pair's noise is I + U U^T. With U^T U = V Lambda V^T and
+      // Q = U V Lambda^-1/2 (orthonormal columns), I + U U^T = I + Q Lambda Q^T, and
+      // W = I + Q ((1 + Lambda)^-1/2 - 1) Q^T satisfies W^T W = (I + U U^T)^-1: W whitens the
+      // pair at O(m k) cost per column instead of an m x m Cholesky.
+      const Eigen::MatrixXd Um = U.topRows(m);
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Um.transpose() * Um);
+      const double lambda_max = es.eigenvalues().maxCoeff();
+      for (int a = 0; a < k_sh; ++a) {
+        const double lambda = es.eigenvalues()(a);
+        if (!(lambda > 1e-12 * std::max(1.0, lambda_max))) continue;  // no row sees this direction
+        const Eigen::VectorXd q = Um * es.eigenvectors().col(a) / std::sqrt(lambda);
+        const double shrink = 1.0 / std::sqrt(1.0 + lambda) - 1.0;
+        ls.H.middleRows(row0, m) += shrink * q * (q.transpose() * ls.H.middleRows(row0, m));
+        ls.r.segment(row0, m) += shrink * q * q.dot(ls.r.segment(row0, m));
+      }
     }
+    if (opt.max_condition > 0.0)
+      project_out_degenerate(ls, row0, m, col_i, T_ISo, f_i, pairs[p].corrs, opt.max_condition, &st);
   }
   ls.H.conservativeResize(row, n_cols);
   ls.r.conservativeResize(row);

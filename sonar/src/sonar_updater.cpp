@@ -114,10 +114,12 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
     opt.sagitta_noise = p_.sagitta_noise;
     opt.pair_sigma_rad = p_.pair_sigma_rad;
     opt.pair_sigma_m = p_.pair_sigma_m;
+    opt.max_condition = p_.max_condition;
     SonarSystemStats ss;
     filter::LinearSystem ls =
         build_sonar_system(f.state(), *clone, feats, pairs, ext_, T_ISo_fixed_, opt, &ss);
     step_.gated_out = ss.gated_out;
+    step_.degenerate_directions = ss.degenerate_directions;
     stats_.gated_out += ss.gated_out;
     if (ls.rows() > 0) {
       filter::compress(ls);  // whitened: QR keeps the update identical

@@ -370,3 +370,90 @@ TEST_CASE("a scan's anchor noise is the covariance of its features' registration
   const Eigen::Matrix<double, 6, 6> S0 = scan_anchor_noise_I({}, T_ISo, floor_m, 0.05);
   CHECK((S0 - 0.0025 * Eigen::Matrix<double, 6, 6>::Identity()).norm() < 1e-12);
 }
+
+TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU", "[sonar][updater]") {
+  // A floor (normal z) and a wall (normal y) seen along x, plus a few features on a slightly
+  // tilted patch: x is constrained 50-100 times worse (in sigma) than the rest. With
+  // max_condition the pair's rows say nothing along that direction and everything else unchanged;
+  // a scene of every orientation loses nothing.
+  filter::ImuState x0;
+  filter::State st(x0, Eigen::Matrix<double, 15, 15>::Identity() * 1e-2);
+  const Pose T_WIk(Mat3::Identity(), Vec3(0.0, 0.0, 0.0));
+  const Pose T_WIi(Mat3::Identity(), Vec3(0.2, 0.01, 0.0));
+  auto* ck = st.add_block(std::make_unique<filter::CloneBlock>("sonar_1", T_WIk, 1, 1, "sonar"),
+                          Eigen::MatrixXd::Identity(6, 6) * 1e-3);
+  auto* ci = st.add_block(std::make_unique<filter::CloneBlock>("sonar_2", T_WIi, 2, 2, "sonar"),
+                          Eigen::MatrixXd::Identity(6, 6) * 1e-3);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto build = [&](bool corridor, double max_condition, SonarSystemStats* stats) {
+    const int n = 240;
+    static std::vector<SurfaceFeature> fk, fi;
+    fk.assign(n, SurfaceFeature());
+    fi.assign(n, SurfaceFeature());
+    SonarPairObservation obs;
+    obs.clone_k = ck;
+    obs.features_k = &fk;
+    for (int j = 0; j < n; ++j) {
+      if (!corridor) {
+        fk[j].p_So = Vec3(4.0 + 2.0 * u(rng), 2.0 * u(rng), 2.0 * u(rng));
+        fk[j].n_So = Vec3(u(rng), u(rng), u(rng)).normalized();
+      } else if (j % 2 == 0) {  // floor z = -2
+        fk[j].p_So = Vec3(4.0 + 3.0 * u(rng), 2.0 * u(rng), -2.0);
+        fk[j].n_So = Vec3(0.01 * u(rng), 0.0, 1.0).normalized();
+      } else {  // wall y = 3
+        fk[j].p_So = Vec3(4.0 + 3.0 * u(rng), 3.0, -2.0 + 1.5 * std::abs(u(rng)));
+        fk[j].n_So = Vec3(0.01 * u(rng), -1.0, 0.0).normalized();
+      }
+      fk[j].cov_So = Vec3(1e-5, 1e-5, 1e-5).asDiagonal();
+      fi[j] = fk[j];
+      fi[j].p_So -= T_WIi.p;  // the same surface point seen from the current pose
+      obs.corrs.push_back({j, j, 0});
+    }
+    SonarSystemOptions opt;
+    opt.point_to_plane = true;
+    opt.chi2_probability = 0.0;
+    opt.max_condition = max_condition;
+    return build_sonar_system(st, *ci, fi, {obs}, nullptr, Pose(), opt, stats);
+  };
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  auto info = [](const filter::LinearSystem& ls) -> Mat6 {
+    const Eigen::MatrixXd Hi = ls.H.middleCols(6, 6);
+    return Hi.transpose() * Hi;
+  };
+  SonarSystemStats s0, s1;
+  const unsigned seed_state = 11;
+  rng.seed(seed_state);
+  const filter::LinearSystem ls0 = build(true, 0.0, &s0);
+  rng.seed(seed_state);
+  const filter::LinearSystem ls1 = build(true, 10.0, &s1);
+  REQUIRE(ls0.rows() == ls1.rows());
+  CHECK(s0.degenerate_directions == 0);
+  CHECK(s1.degenerate_directions >= 1);
+  const Mat6 I0 = info(ls0), I1 = info(ls1);
+  // The weakest direction of the unprojected rows is the translation along x.
+  const Eigen::SelfAdjointEigenSolver<Mat6> es0(I0);
+  const Eigen::Matrix<double, 6, 1> v_weak = es0.eigenvectors().col(0);
+  INFO("eigenvalues " << es0.eigenvalues().transpose() << "\nweakest " << v_weak.transpose());
+  CHECK(std::abs(v_weak(3)) > 0.95);
+  CHECK(std::sqrt(es0.eigenvalues()(5) / es0.eigenvalues()(0)) > 10.0);
+  // After the projection nothing is known along it, and what is left about x alone comes from
+  // its coupling with the constrained rotations (a hundredth).
+  CHECK(v_weak.dot(I1 * v_weak) < 1e-9 * es0.eigenvalues()(5));
+  CHECK(I1(3, 3) < 0.02 * I0(3, 3));
+  // The well-constrained directions keep their information exactly: the removed row directions
+  // H v_weak are orthogonal to H v for every other eigenvector v (scaled coordinates aside,
+  // compare along z and y translation, which the floor and wall fix).
+  for (int a : {4, 5}) CHECK(I1(a, a) == Approx(I0(a, a)).epsilon(1e-6));
+  // The residuals lose only their part along the removed directions (r and H projected alike).
+  CHECK(ls1.r.squaredNorm() <= ls0.r.squaredNorm() * (1 + 1e-12));
+  // A scene of every orientation is left alone.
+  SonarSystemStats s2, s3;
+  rng.seed(seed_state);
+  const filter::LinearSystem lf0 = build(false, 0.0, &s2);
+  rng.seed(seed_state);
+  const filter::LinearSystem lf1 = build(false, 10.0, &s3);
+  CHECK(s3.degenerate_directions == 0);
+  CHECK((lf1.H - lf0.H).norm() == 0.0);
+  CHECK((lf1.r - lf0.r).norm() == 0.0);
+}

@@ -145,6 +145,7 @@ void System::on_scan(const SonarScan& s) {
     sonar_update_ms_.add_ms(st.update_ms);
     counts_.sonar_updates += st.result.applied ? 1 : 0;
     counts_.sonar_gated += st.gated_out;
+    counts_.sonar_degenerate_directions += st.degenerate_directions;
     counts_.sonar_inliers += st.inliers;
     counts_.sonar_features += st.features;
     watch_sonar(s.t_ns, st);

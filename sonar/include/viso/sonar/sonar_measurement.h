@@ -38,10 +38,16 @@ struct SonarSystemOptions {
   // common to all rows of the pair; 0 and 0: independent rows.
   double pair_sigma_rad = 0.0;
   double pair_sigma_m = 0.0;
+  // Degenerate geometry: a scan pair's rows say nothing (they are projected out) along the
+  // directions of the current scan's motion that they constrain more than `max_condition` times
+  // worse (in sigma) than the best-constrained one, the rotation scaled by the features' RMS
+  // distance from the IMU. 0: keep everything. See build_sonar_system.
+  double max_condition = 0.0;
 };
 
 struct SonarSystemStats {
   int correspondences = 0, gated_out = 0, rows = 0;
+  int degenerate_directions = 0;  // directions projected out (max_condition), summed over pairs
 };
 
 // The error with which a scan's features register the scan, as its own per-feature noise implies

@@ -24,7 +24,20 @@ namespace viso::sonar {
 
 struct SonarUpdaterParams {
   PreprocessParams preprocess;
-  SurfaceFeatureParams features;
+  // Voxels in the world frame at the scan's predicted pose (SurfaceFeatureParams::world_grid): a
+  // scan and its keyframes then average the same patches of a curved surface. With voxels in the
+  // sonar frame they average patches up to a voxel apart, and the tangent-plane row misses a
+  // pillar's or a boulder's surface by the sagitta between them, an error of one sign per surface
+  // that every later scan against that keyframe repeats (the SIO Monte-Carlo's position NEES ran
+  // to 3-4 per axis along the direction only the pillars constrain). On its own this needs
+  // max_condition: world voxels follow the predicted pose, and along a corridor's free direction
+  // what little the rows say then comes from the prediction itself (SIO tank_normal slid 0.9 m
+  // in 6 s along a wall with 3.5 cm sigma, 2.0 % of distance, without it).
+  SurfaceFeatureParams features = [] {
+    SurfaceFeatureParams f;
+    f.world_grid = true;
+    return f;
+  }();
   KeyframeParams keyframes;
   MatchParams match;
   // Residual: point-to-plane by default. The paper's point-to-point residual between voxel means
@@ -87,11 +100,27 @@ struct SonarUpdaterParams {
   double pair_sigma_m = 0.0;
   double pair_sigma_sio_m = 0.0;
   int min_inliers = 15;             // fewer: that keyframe gives no residuals
+  // Degenerate geometry (SonarSystemOptions::max_condition): a pair's rows are projected out along
+  // the directions of the scan's motion that they constrain more than this many times worse (in
+  // sigma) than the best one; 0 keeps everything. Along a wall, a floor or a corridor one
+  // direction is 20-40 times weaker than the others (tank_normal 24-29 s: 21-37 mm against about
+  // 1 mm per scan), and what the rows say there comes from a few features on small or curved
+  // structure and from the keyframes' normal errors: SIO slid along it by 0.18 m (sonar-frame
+  // voxels) or 0.9 m (world voxels) with the filter claiming 3.5 cm. Measured with world voxels,
+  // 60 s sequences seed 1 / seed 2 (% of distance): VISO tank_normal 0.041 / 0.031 -> 0.032 /
+  // 0.033, tank_dark 0.075 / 0.057 -> 0.058 / 0.054, lake 0.078 / 0.077 -> 0.075 / 0.058,
+  // tank_blackout 0.045 / 0.036 -> 0.051 / 0.037 (10; 20 is worse with a camera: 0.038 / 0.056,
+  // 0.065 / 0.071, 0.088 / 0.073, 0.033 / 0.065). Without a camera the dropped directions are the
+  // IMU's alone, so SIO keeps more: 20 (SIO tank_normal 0.332 / 0.138 -> 0.076 / 0.122 %, lake
+  // 0.198 / 0.146 -> 0.184 / 0.170 %; 10: 0.100 / 0.163, 0.253 / 0.228 %).
+  double max_condition = 10.0;
+  double max_condition_sio = 20.0;  // the same in SIO mode (no camera)
   // The parameters of an updater that runs without a camera (SIO).
   SonarUpdaterParams without_camera() const {
     SonarUpdaterParams p = *this;
     p.pair_sigma_m = pair_sigma_sio_m;
     p.min_sigma_m = min_sigma_sio_m;
+    p.max_condition = max_condition_sio;
     return p;
   }
   template <class V>
@@ -115,6 +144,9 @@ struct SonarUpdaterParams {
     v("pair_sigma_m", pair_sigma_m, "error shared by a scan pair's rows, translation, 1 sigma [m]");
     v("pair_sigma_sio_m", pair_sigma_sio_m, "the same in SIO mode (no camera) [m]");
     v("min_inliers", min_inliers, "inliers needed from a keyframe");
+    v("max_condition", max_condition,
+      "a scan pair tells nothing along motions it constrains this many times worse (sigma) than its best one (0: off)");
+    v("max_condition_sio", max_condition_sio, "the same in SIO mode (no camera)");
   }
 };
 
@@ -122,6 +154,7 @@ struct SonarUpdaterParams {
 struct SonarUpdateStep {
   double features_ms = 0, association_ms = 0, update_ms = 0;
   int points = 0, features = 0, keyframes_matched = 0, inliers = 0, rows = 0, gated_out = 0;
+  int degenerate_directions = 0;  // directions projected out of its pairs (max_condition)
   bool new_keyframe = false;
   filter::UpdateResult result;
 };

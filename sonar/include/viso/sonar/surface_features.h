@@ -37,10 +37,11 @@ struct SurfaceFeatureParams {
   // (a pillar, a boulder, a hull's bilge) those means lie off each other's tangent planes by
   // about kappa d^2 / 2 for a shift d, the same sign for every feature on it. World-aligned
   // voxels cut every scan's points at the same places, up to the error of the pose prediction.
-  // Off by default: the SIO's Monte-Carlo NEES changes little (inside the band, seeds 1000-1019:
-  // position 79 -> 82 %, orientation 81 -> 100 %; seeds 2000-2019: 68 -> 62 %, 100 %) and VISO
-  // is less accurate on 4 of 5 simulated 60 s sequences (tank_normal 0.037 -> 0.055 %, tank_dark
-  // 0.196 -> 0.258 %, lake 0.084 -> 0.122 %), for a reason not yet understood.
+  // Off in this struct (the standalone sonar odometry keeps the sonar frame); the filter's sonar
+  // updater turns it on together with its degenerate-direction projection, see
+  // SonarUpdaterParams::features. With the earlier voxel-mean features it had changed the SIO
+  // NEES little and cost VISO accuracy; with the beam-chosen positions and the projection it
+  // removes the SIO's position over-confidence on curved surfaces.
   bool world_grid = false;
   // The feature's position from the returns whose beams cross the voxel, not from the returns
   // that fall into it. A sonar return lies on its beam's axis at the range of an echo from

@@ -32,6 +32,7 @@ struct SystemCounts {
   long long visual_updates = 0, visual_gated = 0, visual_failed = 0, visual_gate_full_tests = 0;
   long long zupts = 0;
   long long sonar_updates = 0, sonar_gated = 0, sonar_inliers = 0, sonar_features = 0;
+  long long sonar_degenerate_directions = 0;  // scan-pair motion directions left to the IMU (sonar.max_condition)
   TimeNs init_t_ns = -1;
 };
 
