@@ -23,9 +23,13 @@ struct SioNees {
   long rows = 0;          // and their rows: chi2_sum / rows is 1 for a consistent noise model
 };
 
-inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, int first_seed = 1000) {
+// scene: tank_scene(), or with planes_only its floor and walls alone: once the vehicle has turned
+// (after about 17 s) only the floor and the y = 6 wall are in view and x is free (a corridor).
+inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, int first_seed = 1000,
+                        bool planes_only = false) {
   const Truth tr;
-  const auto sc = tank_scene();
+  Scene sc = tank_scene();
+  if (planes_only) sc.cylinders.clear(), sc.spheres.clear();
   const Vec3 g_W(0, 0, -9.81);
   const ImuNoise noise;
   const double rate = 200.0;

@@ -457,3 +457,29 @@ TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU",
   CHECK((lf1.H - lf0.H).norm() == 0.0);
   CHECK((lf1.r - lf0.r).norm() == 0.0);
 }
+
+TEST_CASE("SIO consistency in a corridor: the free direction's covariance grows with its error", "[sonar][updater][nees]") {
+  // The test tank without its pillars and boulders: once the vehicle has turned (about 17 s) the
+  // sonar sees only the floor and one wall, and the motion along the wall is free. The rows
+  // still claim some of it through the keyframes' normal errors; projected out (max_condition),
+  // the filter's position NEES stays in the band, kept, it climbs far above it (8 runs, 30 s:
+  // 2.2-2.4 against 9-20 over the last 10 s).
+  const int runs = 8;
+  const double hi = filter::chi2_quantile(0.975, 3 * runs) / runs;
+  auto late_position_nees = [&](const SonarUpdaterParams& p) {
+    const testing::SioNees n = testing::sio_nees(runs, 30.0, p, 3000, true);
+    double sum = 0;
+    int count = 0;
+    for (std::size_t k = 100; k < n.pos.size(); ++k) sum += n.pos[k], ++count;  // t >= 20 s (5 Hz)
+    REQUIRE(count > 0);
+    return sum / count;
+  };
+  const double with_projection = late_position_nees(SonarUpdaterParams{});
+  SonarUpdaterParams off;
+  off.max_condition_sio = 0.0;
+  const double without = late_position_nees(off);
+  INFO("position NEES over the last 10 s: " << with_projection << " with the projection, " << without
+                                            << " without; band's upper end " << hi);
+  CHECK(with_projection < hi);
+  CHECK(without > hi);
+}

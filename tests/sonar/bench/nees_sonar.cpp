@@ -1,7 +1,7 @@
 // nees_sonar: Monte-Carlo NEES of the SIO filter (IMU + sonar updater) on the simulated tank.
 // Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m] [max_correspondences]
 //        [max_curvature_per_m] [pair_sigma_sio_m] [sagitta_noise 0|1] [anchor_noise 0|1] [first_seed]
-//        [world_grid 0|1] [max_condition_sio]. Prints the average NEES
+//        [world_grid 0|1] [max_condition_sio] [planes_only 0|1]. Prints the average NEES
 // of the 6-dof IMU pose (theta_W, p) and of its orientation and position parts over runs and scan
 // times, the 95% band of a run-mean and the share of scans inside it.
 #include <algorithm>
@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   const int first_seed = argc > 10 ? std::atoi(argv[10]) : 1000;  // runs use seeds first_seed, first_seed + 1, ...
   if (argc > 11) up.features.world_grid = std::atoi(argv[11]) != 0;
   if (argc > 12) up.max_condition_sio = std::atof(argv[12]);  // SIO: sio_nees uses without_camera()
-  const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed);
+  const bool planes_only = argc > 13 && std::atoi(argv[13]) != 0;
+  const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed, planes_only);
   std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
               up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_sio_m, up.max_correspondences,
               up.features.max_curvature_per_m, up.pair_sigma_sio_m, up.sagitta_noise ? "on" : "off", up.anchor_noise ? "on" : "off",
