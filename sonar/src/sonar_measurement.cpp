@@ -53,9 +53,14 @@ namespace {
 // (orthogonal for distinct eigenvectors), H <- H - q q^T H and r <- r - q q^T r, which leaves
 // the other directions' information and the whitened noise of the rest unchanged; the IMU
 // carries the state along the dropped directions, and its covariance grows there as it should.
-void project_out_degenerate(filter::LinearSystem& ls, int row0, int m, int col_i, const Pose& T_ISo,
-                            const std::vector<SurfaceFeature>& f_i, const std::vector<Correspondence>& corrs,
-                            double max_condition, SonarSystemStats* st) {
+// Only while the filter already knows the scan's motion along v' better than the rows claim to
+// (prior sigma sqrt(v'^T S C S v') below the rows' 1 / sqrt(lambda), C the covariance of the
+// clones' relative error): the rows' bias there is of the order of their stated sigma, so once
+// the IMU alone is less certain than that (after a start while moving, a long stretch along a
+// wall) they bound its drift better than nothing, and they are kept.
+void project_out_degenerate(filter::LinearSystem& ls, int row0, int m, int col_i, int col_k, const Eigen::MatrixXd& P,
+                            const Pose& T_ISo, const std::vector<SurfaceFeature>& f_i,
+                            const std::vector<Correspondence>& corrs, double max_condition, SonarSystemStats* st) {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   double rho2 = 0.0;
   for (const Correspondence& c : corrs) rho2 += (T_ISo.R * f_i[c.cur].p_So + T_ISo.p).squaredNorm();
@@ -68,9 +73,15 @@ void project_out_degenerate(filter::LinearSystem& ls, int row0, int m, int col_i
   const Eigen::SelfAdjointEigenSolver<Mat6> es(0.5 * (I_m + I_m.transpose()));
   const double lambda_max = es.eigenvalues().maxCoeff();
   if (!(lambda_max > 0.0)) return;
+  const Mat6 C = P.block<6, 6>(col_i, col_i) + P.block<6, 6>(col_k, col_k) - P.block<6, 6>(col_i, col_k) -
+                 P.block<6, 6>(col_k, col_i);
+  const Mat6 C_m = s_inv.cwiseInverse().asDiagonal() * C * s_inv.cwiseInverse().asDiagonal();  // S C S
   for (int a = 0; a < 6; ++a) {
-    if (es.eigenvalues()(a) >= lambda_max / (max_condition * max_condition)) continue;
-    Eigen::VectorXd q = Hi * (s_inv.asDiagonal() * es.eigenvectors().col(a));
+    const double lambda = es.eigenvalues()(a);
+    if (lambda >= lambda_max / (max_condition * max_condition)) continue;
+    const Eigen::Matrix<double, 6, 1> v = es.eigenvectors().col(a);
+    if (lambda > 0.0 && v.dot(C_m * v) * lambda >= 1.0) continue;  // the IMU knows less: keep
+    Eigen::VectorXd q = Hi * (s_inv.asDiagonal() * v);
     const double norm = q.norm();
     if (!(norm > 0.0)) continue;  // no row sees this direction at all: nothing to remove
     q /= norm;
@@ -192,7 +203,7 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
       }
     }
     if (opt.max_condition > 0.0)
-      project_out_degenerate(ls, row0, m, col_i, T_ISo, f_i, pairs[p].corrs, opt.max_condition, &st);
+      project_out_degenerate(ls, row0, m, col_i, col_k, P, T_ISo, f_i, pairs[p].corrs, opt.max_condition, &st);
   }
   ls.H.conservativeResize(row, n_cols);
   ls.r.conservativeResize(row);

@@ -374,8 +374,9 @@ TEST_CASE("a scan's anchor noise is the covariance of its features' registration
 TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU", "[sonar][updater]") {
   // A floor (normal z) and a wall (normal y) seen along x, plus a few features on a slightly
   // tilted patch: x is constrained 50-100 times worse (in sigma) than the rest. With
-  // max_condition the pair's rows say nothing along that direction and everything else unchanged;
-  // a scene of every orientation loses nothing.
+  // max_condition the pair's rows say nothing along that direction and everything else unchanged,
+  // as long as the filter knows that direction better than the rows claim to; a scene of every
+  // orientation loses nothing, and neither does a filter that knows x worse than the rows.
   filter::ImuState x0;
   filter::State st(x0, Eigen::Matrix<double, 15, 15>::Identity() * 1e-2);
   const Pose T_WIk(Mat3::Identity(), Vec3(0.0, 0.0, 0.0));
@@ -386,13 +387,14 @@ TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU",
                           Eigen::MatrixXd::Identity(6, 6) * 1e-3);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  auto build = [&](bool corridor, double max_condition, SonarSystemStats* stats) {
+  auto build = [&](bool corridor, double max_condition, SonarSystemStats* stats, const filter::State* state = nullptr,
+                   const filter::CloneBlock* key = nullptr, const filter::CloneBlock* cur = nullptr) {
     const int n = 240;
     static std::vector<SurfaceFeature> fk, fi;
     fk.assign(n, SurfaceFeature());
     fi.assign(n, SurfaceFeature());
     SonarPairObservation obs;
-    obs.clone_k = ck;
+    obs.clone_k = key ? key : ck;
     obs.features_k = &fk;
     for (int j = 0; j < n; ++j) {
       if (!corridor) {
@@ -414,7 +416,7 @@ TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU",
     opt.point_to_plane = true;
     opt.chi2_probability = 0.0;
     opt.max_condition = max_condition;
-    return build_sonar_system(st, *ci, fi, {obs}, nullptr, Pose(), opt, stats);
+    return build_sonar_system(state ? *state : st, cur ? *cur : *ci, fi, {obs}, nullptr, Pose(), opt, stats);
   };
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   auto info = [](const filter::LinearSystem& ls) -> Mat6 {
@@ -456,6 +458,20 @@ TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU",
   CHECK(s3.degenerate_directions == 0);
   CHECK((lf1.H - lf0.H).norm() == 0.0);
   CHECK((lf1.r - lf0.r).norm() == 0.0);
+  // Clones known to 1 m only (a start while moving, a long blind stretch): x is kept, the rows'
+  // few centimetres there are better than what the filter knows.
+  filter::State wide(x0, Eigen::Matrix<double, 15, 15>::Identity() * 1e-2);
+  auto* wk = wide.add_block(std::make_unique<filter::CloneBlock>("sonar_1", T_WIk, 1, 1, "sonar"),
+                            Eigen::MatrixXd::Identity(6, 6) * 1.0);
+  auto* wi = wide.add_block(std::make_unique<filter::CloneBlock>("sonar_2", T_WIi, 2, 2, "sonar"),
+                            Eigen::MatrixXd::Identity(6, 6) * 1.0);
+  SonarSystemStats s4, s5;
+  rng.seed(seed_state);
+  const filter::LinearSystem lw0 = build(true, 0.0, &s4, &wide, wk, wi);
+  rng.seed(seed_state);
+  const filter::LinearSystem lw1 = build(true, 10.0, &s5, &wide, wk, wi);
+  CHECK(s5.degenerate_directions == 0);
+  CHECK((lw1.H - lw0.H).norm() == 0.0);
 }
 
 TEST_CASE("SIO consistency in a corridor: the free direction's covariance grows with its error", "[sonar][updater][nees]") {

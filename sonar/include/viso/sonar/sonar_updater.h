@@ -112,7 +112,11 @@ struct SonarUpdaterParams {
   // tank_blackout 0.045 / 0.036 -> 0.051 / 0.037 (10; 20 is worse with a camera: 0.038 / 0.056,
   // 0.065 / 0.071, 0.088 / 0.073, 0.033 / 0.065). Without a camera the dropped directions are the
   // IMU's alone, so SIO keeps more: 20 (SIO tank_normal 0.332 / 0.138 -> 0.076 / 0.122 %, lake
-  // 0.198 / 0.146 -> 0.184 / 0.170 %; 10: 0.100 / 0.163, 0.253 / 0.228 %).
+  // 0.198 / 0.146 -> 0.184 / 0.170 %; 10: 0.100 / 0.163, 0.253 / 0.228 %). A direction is dropped
+  // only while the filter knows it better than the rows claim to (sonar_measurement.cpp): after
+  // a start while moving the IMU alone carried a 2.6 deg tilt error along a wall and SIO ran 360 m
+  // away on the never-still, noisier-IMU wall survey; kept there, 0.61 % (1.10 % without any
+  // projection), and SIO tank_normal 0.076 -> 0.064 %, the wall survey 0.72 -> 0.49 %.
   double max_condition = 10.0;
   double max_condition_sio = 20.0;  // the same in SIO mode (no camera)
   // The parameters of an updater that runs without a camera (SIO).
