@@ -38,6 +38,13 @@ Eigen::Matrix<double, 6, 6> scan_anchor_noise_I(const std::vector<SurfaceFeature
 
 namespace {
 
+// The pair's rows (row0 .. row0 + m of ls) changed along the unit row direction q:
+// H <- H + c q q^T H and r <- r + c q q^T r (c = -1 removes what they say along q).
+void scale_along(filter::LinearSystem& ls, int row0, int m, const Eigen::VectorXd& q, double c) {
+  ls.H.middleRows(row0, m) += c * q * (q.transpose() * ls.H.middleRows(row0, m));
+  ls.r.segment(row0, m) += c * q * q.dot(ls.r.segment(row0, m));
+}
+
 // Degeneracy-aware rows (after Zhang, Kaess and Singh, "On degeneracy of optimization-based state
 // estimation problems", ICRA 2016, applied to a filter update): the whitened rows of one scan pair
 // (rows row0 .. row0 + m of ls) inform the current clone's error [dtheta, dp] through
@@ -85,8 +92,7 @@ void project_out_degenerate(filter::LinearSystem& ls, int row0, int m, int col_i
     const double norm = q.norm();
     if (!(norm > 0.0)) continue;  // no row sees this direction at all: nothing to remove
     q /= norm;
-    ls.H.middleRows(row0, m) -= q * (q.transpose() * ls.H.middleRows(row0, m));
-    ls.r.segment(row0, m) -= q * q.dot(ls.r.segment(row0, m));
+    scale_along(ls, row0, m, q, -1.0);
     ++st->degenerate_directions;
   }
 }
@@ -197,9 +203,7 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
         const double lambda = es.eigenvalues()(a);
         if (!(lambda > 1e-12 * std::max(1.0, lambda_max))) continue;  // no row sees this direction
         const Eigen::VectorXd q = Um * es.eigenvectors().col(a) / std::sqrt(lambda);
-        const double shrink = 1.0 / std::sqrt(1.0 + lambda) - 1.0;
-        ls.H.middleRows(row0, m) += shrink * q * (q.transpose() * ls.H.middleRows(row0, m));
-        ls.r.segment(row0, m) += shrink * q * q.dot(ls.r.segment(row0, m));
+        scale_along(ls, row0, m, q, 1.0 / std::sqrt(1.0 + lambda) - 1.0);
       }
     }
     if (opt.max_condition > 0.0)

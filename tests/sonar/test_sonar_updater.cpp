@@ -390,9 +390,7 @@ TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU",
   auto build = [&](bool corridor, double max_condition, SonarSystemStats* stats, const filter::State* state = nullptr,
                    const filter::CloneBlock* key = nullptr, const filter::CloneBlock* cur = nullptr) {
     const int n = 240;
-    static std::vector<SurfaceFeature> fk, fi;
-    fk.assign(n, SurfaceFeature());
-    fi.assign(n, SurfaceFeature());
+    std::vector<SurfaceFeature> fk(n), fi(n);
     SonarPairObservation obs;
     obs.clone_k = key ? key : ck;
     obs.features_k = &fk;
