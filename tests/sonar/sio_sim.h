@@ -4,7 +4,10 @@
 // the ImuNoise densities, sonar scans at 5 Hz with 1 cm range noise (no bearing noise). The filter
 // is told that sensor noise (as the IMU's): a NEES tests the estimator's consistency given the
 // true noise, not a mismatch between the configured and the simulated sensor. Everything else is
-// the caller's configuration (min_sigma_m, the floor for unmodelled errors, included). Returns
+// the caller's configuration (min_sigma_m, the floor for unmodelled errors, included). With a
+// `sensor` the scans come from that model instead (simulator_sonar(): the footprint, range-growing
+// noise, grazing fade, dropouts and water-column echoes of `viso sim`), and the filter keeps the
+// caller's sensor noise (features.range_sigma_m, bearing_sigma_rad), as a real run would. Returns
 // the 6-dof pose NEES ([theta_W, p_IinW] of the IMU block) averaged over runs, per scan.
 #include <cmath>
 #include <random>
@@ -19,6 +22,7 @@ namespace viso::sonar::testing {
 // Per-scan NEES averaged over runs: 6-dof pose, and its orientation and position parts (3 dof).
 struct SioNees {
   std::vector<double> pose, rot, pos;
+  std::vector<Eigen::Vector3d> pos_axis;  // e_i^2 / C_ii of the position per world axis (1 dof each)
   double chi2_sum = 0.0;  // r^T S^-1 r of the applied (QR-compressed) sonar updates, summed
   long rows = 0;          // and their rows: chi2_sum / rows is 1 for a consistent noise model
 };
@@ -26,7 +30,7 @@ struct SioNees {
 // scene: tank_scene(), or with planes_only its floor and walls alone: once the vehicle has turned
 // (after about 17 s) only the floor and the y = 6 wall are in view and x is free (a corridor).
 inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, int first_seed = 1000,
-                        bool planes_only = false) {
+                        bool planes_only = false, const SonarModel* sensor = nullptr) {
   const Truth tr;
   Scene sc = tank_scene();
   if (planes_only) sc.cylinders.clear(), sc.spheres.clear();
@@ -44,8 +48,10 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, in
     filter::Filter f(fp, noise);
     SonarUpdaterParams up = params.without_camera();
     up.estimate_extrinsic = false;  // T_ISo known here: the NEES is of the IMU pose alone
-    up.features.range_sigma_m = kRangeSigma;
-    up.features.bearing_sigma_rad = 0.0;
+    if (!sensor) {
+      up.features.range_sigma_m = kRangeSigma;
+      up.features.bearing_sigma_rad = 0.0;
+    }
     SonarUpdater upd(sim_T_ISo(), up);
     // Initial state drawn from its prior; biases drawn from theirs.
     Eigen::Matrix<double, 15, 1> sig;
@@ -73,7 +79,8 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, in
       f.feed_imu(s);
       if (k == 0) f.initialize(t_ns, x, P), upd.attach(f);
       if (k > 0 && k % 40 == 0) {
-        SonarScan sn = simulate_scan(sc, tr.T_WI(t) * sim_T_ISo(), &rng, kRangeSigma);
+        SonarScan sn = sensor ? simulate_scan(sc, tr.T_WI(t) * sim_T_ISo(), &rng, *sensor)
+                              : simulate_scan(sc, tr.T_WI(t) * sim_T_ISo(), &rng, kRangeSigma);
         sn.t_ns = t_ns;
         const filter::UpdateResult u = upd.process(f, sn);
         if (u.applied) sum.chi2_sum += u.chi2, sum.rows += u.rows;
@@ -86,7 +93,9 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, in
           sum.pose.push_back(0.0);
           sum.rot.push_back(0.0);
           sum.pos.push_back(0.0);
+          sum.pos_axis.push_back(Eigen::Vector3d::Zero());
         }
+        sum.pos_axis[scan] += e.tail<3>().cwiseAbs2().cwiseQuotient(C.bottomRightCorner<3, 3>().diagonal());
         sum.pose[scan] += e.dot(C.ldlt().solve(e));
         sum.rot[scan] += e.head<3>().dot(C.topLeftCorner<3, 3>().ldlt().solve(e.head<3>()));
         sum.pos[scan] += e.tail<3>().dot(C.bottomRightCorner<3, 3>().ldlt().solve(e.tail<3>()));
@@ -96,6 +105,7 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, in
   }
   for (auto* v : {&sum.pose, &sum.rot, &sum.pos})
     for (double& x : *v) x /= runs;
+  for (Eigen::Vector3d& x : sum.pos_axis) x /= runs;
   return sum;
 }
 

@@ -2,6 +2,7 @@
 // Test-only ray-cast simulator of a Sonar 3D-15-like imaging sonar in a scene of analytic planes,
 // vertical cylinders and spheres, with ground truth (hit primitive, surface normal).
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -80,27 +81,99 @@ struct SimHit {
   int id;
 };
 
-// One scan from a sonar at T_WSo: width x height beams over the fan, Gaussian range noise.
+// The returns' physics. The default is a pencil beam with Gaussian range noise; simulator_sonar()
+// is the sensor of `viso sim` (sim/src/sonar_sim.cpp, SonarParams' defaults): each echo comes
+// from a direction spread inside the beam footprint but is reported on the beam axis, the range
+// noise grows with range, returns thin out towards grazing incidence and some are missing, and a
+// few beams return a water-column echo before the surface.
+struct SonarModel {
+  double range_sigma_m = 0.01;      // range noise at 0 m [m]
+  double range_sigma_per_m = 0.0;   // its growth per metre of range
+  double beam_spread_rad = 0.0;     // sigma of the echo direction within the footprint
+  double grazing_cutoff_deg = 90.0; // no return beyond this incidence angle
+  double grazing_soft_deg = 0.0;    // linear fade over this band below the cutoff
+  double dropout = 0.0;             // probability of a missing return
+  double spurious = 0.0;            // probability of a water-column echo per beam
+};
+inline SonarModel simulator_sonar() {
+  SonarModel m;
+  m.range_sigma_m = 0.015;
+  m.range_sigma_per_m = 0.002;
+  m.beam_spread_rad = 0.8 * M_PI / 180.0;
+  m.grazing_cutoff_deg = 78.0;
+  m.grazing_soft_deg = 20.0;
+  m.dropout = 0.25;
+  m.spurious = 0.004;
+  return m;
+}
+
+// One scan from a sonar at T_WSo: width x height beams over the fan. hits (true surface point and
+// normal, primitive) are those of the surface returns, in the order of the scan's points, and
+// only when the model has no spurious echoes (a spurious return has no surface).
+inline SonarScan simulate_scan(const Scene& scene, const Pose& T_WSo, std::mt19937* rng, const SonarModel& m,
+                               double range_max_m = 15.0, std::vector<SimHit>* hits = nullptr, int width = 256,
+                               int height = 64, double fov_h = 90.0, double fov_v = 40.0) {
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double cos_cut = std::cos(m.grazing_cutoff_deg * M_PI / 180.0);
+  const double cos_soft = std::cos(std::max(0.0, m.grazing_cutoff_deg - m.grazing_soft_deg) * M_PI / 180.0);
+  const bool pencil = m.beam_spread_rad == 0.0 && m.grazing_cutoff_deg >= 90.0 && m.dropout == 0.0 && m.spurious == 0.0;
+  SonarScan s;
+  for (int py = 0; py < height; ++py)
+    for (int px = 0; px < width; ++px) {
+      const Eigen::Vector3d b_So =
+          range_pixel_to_point(px, py, 1.0f, width, height, fov_h, fov_v).cast<double>().normalized();
+      Eigen::Vector3d d_So = b_So;
+      if (m.beam_spread_rad > 0.0) {
+        Eigen::Vector3d e1 = b_So.cross(Eigen::Vector3d::UnitZ());
+        if (e1.norm() < 1e-6) e1 = Eigen::Vector3d::UnitY();
+        e1.normalize();
+        const Eigen::Vector3d e2 = b_So.cross(e1);
+        const double a = N(*rng), c = N(*rng);
+        d_So = (b_So + m.beam_spread_rad * a * e1 + m.beam_spread_rad * c * e2).normalized();
+      }
+      const Eigen::Vector3d d_W = T_WSo.R * d_So;
+      double t;
+      Eigen::Vector3d n_W;
+      int id;
+      const bool found = scene.raycast(T_WSo.p, d_W, &t, &n_W, &id) && t <= range_max_m;
+      if (pencil) {  // the pencil beam draws one number per return, as it always has
+        if (!found) continue;
+        const double r = t + (m.range_sigma_m > 0 ? m.range_sigma_m * N(*rng) : 0.0);
+        s.points_So_m.push_back((r * b_So).cast<float>());
+        s.intensity.push_back(100.0f);
+        if (hits) hits->push_back({T_WSo.p + t * d_W, n_W, id});
+        continue;
+      }
+      const double u_drop = U(*rng), u_graze = U(*rng), u_spur = U(*rng), u_r = U(*rng), n_r = N(*rng);
+      if (found) {
+        const double cos_inc = std::abs(n_W.dot(d_W));
+        const double keep = std::clamp((cos_inc - cos_cut) / std::max(cos_soft - cos_cut, 1e-6), 0.0, 1.0);
+        if (u_graze < keep && u_drop >= m.dropout) {
+          const double r = t + (m.range_sigma_m + m.range_sigma_per_m * t) * n_r;
+          s.points_So_m.push_back((r * b_So).cast<float>());
+          s.intensity.push_back(100.0f);
+          if (hits) hits->push_back({T_WSo.p + t * d_W, n_W, id});
+          continue;
+        }
+      }
+      if (u_spur < m.spurious) {
+        const double r = 0.3 + u_r * ((found ? t : range_max_m) - 0.3);
+        s.points_So_m.push_back((r * b_So).cast<float>());
+        s.intensity.push_back(20.0f);
+      }
+    }
+  return s;
+}
+
+// A pencil beam with Gaussian range noise (range_sigma_m; 0: noise-free).
 inline SonarScan simulate_scan(const Scene& scene, const Pose& T_WSo, std::mt19937* rng,
                                double range_sigma_m = 0.01, double range_max_m = 15.0,
                                std::vector<SimHit>* hits = nullptr, int width = 256,
                                int height = 64, double fov_h = 90.0, double fov_v = 40.0) {
-  std::normal_distribution<double> noise(0.0, range_sigma_m);
-  SonarScan s;
-  for (int py = 0; py < height; ++py)
-    for (int px = 0; px < width; ++px) {
-      const Eigen::Vector3d u_So =
-          range_pixel_to_point(px, py, 1.0f, width, height, fov_h, fov_v).cast<double>().normalized();
-      double t;
-      Eigen::Vector3d n_W;
-      int id;
-      if (!scene.raycast(T_WSo.p, T_WSo.R * u_So, &t, &n_W, &id) || t > range_max_m) continue;
-      const double r = t + (range_sigma_m > 0 ? noise(*rng) : 0.0);
-      s.points_So_m.push_back((r * u_So).cast<float>());
-      s.intensity.push_back(100.0f);
-      if (hits) hits->push_back({T_WSo.p + t * (T_WSo.R * u_So), n_W, id});
-    }
-  return s;
+  SonarModel m;
+  m.range_sigma_m = range_sigma_m;
+  return simulate_scan(scene, T_WSo, rng, m, range_max_m, hits, width, height, fov_h, fov_v);
 }
 
 // A tank-like structured scene: floor, two walls, pillars, a few boulders.

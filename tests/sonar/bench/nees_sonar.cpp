@@ -1,10 +1,14 @@
 // nees_sonar: Monte-Carlo NEES of the SIO filter (IMU + sonar updater) on the simulated tank.
 // Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m] [max_correspondences]
 //        [max_curvature_per_m] [pair_sigma_sio_m] [sagitta_noise 0|1] [anchor_noise 0|1] [first_seed]
-//        [world_grid 0|1] [max_condition_sio] [planes_only 0|1]. Prints the average NEES
+//        [world_grid 0|1] [max_condition_sio] [planes_only 0|1] [sensor 0|1] [beam_spread_deg].
+//        sensor 1: the scans come from the sensor model of `viso sim` (footprint, range-growing
+//        noise, grazing fade, dropouts, water-column echoes; its beam spread 0.8 deg unless
+//        beam_spread_deg is given) and the filter keeps its default sensor noise. Prints the average NEES
 // of the 6-dof IMU pose (theta_W, p) and of its orientation and position parts over runs and scan
 // times, the 95% band of a run-mean and the share of scans inside it.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
@@ -29,11 +33,14 @@ int main(int argc, char** argv) {
   if (argc > 11) up.features.world_grid = std::atoi(argv[11]) != 0;
   if (argc > 12) up.max_condition_sio = std::atof(argv[12]);  // SIO: sio_nees uses without_camera()
   const bool planes_only = argc > 13 && std::atoi(argv[13]) != 0;
-  const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed, planes_only);
-  std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
+  testing::SonarModel sim_sensor = testing::simulator_sonar();
+  const bool use_sim_sensor = argc > 14 && std::atoi(argv[14]) != 0;
+  if (argc > 15) sim_sensor.beam_spread_rad = std::atof(argv[15]) * M_PI / 180.0;
+  const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed, planes_only, use_sim_sensor ? &sim_sensor : nullptr);
+  std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels, %s sonar, beam spread %.2f deg): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
               up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_sio_m, up.max_correspondences,
               up.features.max_curvature_per_m, up.pair_sigma_sio_m, up.sagitta_noise ? "on" : "off", up.anchor_noise ? "on" : "off",
-              up.features.world_grid ? "world" : "sonar-frame", runs, T, first_seed, first_seed + runs - 1, n.pose.size());
+              up.features.world_grid ? "world" : "sonar-frame", use_sim_sensor ? "viso sim's" : "pencil-beam", use_sim_sensor ? sim_sensor.beam_spread_rad * 180.0 / M_PI : 0.0, runs, T, first_seed, first_seed + runs - 1, n.pose.size());
   // Two-sided 95% band of a run-mean of a chi-square NEES with `dof` degrees of freedom.
   auto report = [runs](const char* what, const std::vector<double>& v, int dof) {
     const double lo = filter::chi2_quantile(0.025, dof * runs) / runs, hi = filter::chi2_quantile(0.975, dof * runs) / runs;
@@ -57,6 +64,15 @@ int main(int argc, char** argv) {
   };
   std::printf("  sonar updates: chi-square per compressed row %.3f (1 for a consistent noise model)\n",
               n.rows > 0 ? n.chi2_sum / n.rows : 0.0);
+  std::printf("  position per world axis (1 dof), 2 s bins:");
+  for (std::size_t b = 0; b < n.pos_axis.size(); b += 10) {
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    std::size_t c = 0;
+    for (std::size_t j = b; j < std::min(n.pos_axis.size(), b + 10); ++j) m += n.pos_axis[j], ++c;
+    m /= static_cast<double>(c);
+    std::printf(" %.1f/%.1f/%.1f", m.x(), m.y(), m.z());
+  }
+  std::printf("\n");
   report("pose", n.pose, 6);
   report("orientation", n.rot, 3);
   report("position", n.pos, 3);
