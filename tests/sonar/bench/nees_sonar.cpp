@@ -1,7 +1,8 @@
 // nees_sonar: Monte-Carlo NEES of the SIO filter (IMU + sonar updater) on the simulated tank.
 // Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m] [max_correspondences]
 //        [max_curvature_per_m] [pair_sigma_sio_m] [sagitta_noise 0|1] [anchor_noise 0|1] [first_seed]
-//        [world_grid 0|1] [max_condition_sio] [planes_only 0|1] [sensor 0|1] [beam_spread_deg].
+//        [world_grid 0|1] [max_condition_sio] [planes_only 0|1] [sensor 0|1] [beam_spread_deg]
+//        [pair_sigma_rad].
 //        sensor 1: the scans come from the sensor model of `viso sim` (footprint, range-growing
 //        noise, grazing fade, dropouts, water-column echoes; its beam spread 0.8 deg unless
 //        beam_spread_deg is given) and the filter keeps its default sensor noise. Prints the average NEES
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   testing::SonarModel sim_sensor = testing::simulator_sonar();
   const bool use_sim_sensor = argc > 14 && std::atoi(argv[14]) != 0;
   if (argc > 15) sim_sensor.beam_spread_rad = std::atof(argv[15]) * M_PI / 180.0;
+  if (argc > 16) up.pair_sigma_rad = std::atof(argv[16]);
   const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed, planes_only, use_sim_sensor ? &sim_sensor : nullptr);
   std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels, %s sonar, beam spread %.2f deg): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
               up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_sio_m, up.max_correspondences,
@@ -64,15 +66,23 @@ int main(int argc, char** argv) {
   };
   std::printf("  sonar updates: chi-square per compressed row %.3f (1 for a consistent noise model)\n",
               n.rows > 0 ? n.chi2_sum / n.rows : 0.0);
-  std::printf("  position per world axis (1 dof), 2 s bins:");
-  for (std::size_t b = 0; b < n.pos_axis.size(); b += 10) {
-    Eigen::Vector3d m = Eigen::Vector3d::Zero();
-    std::size_t c = 0;
-    for (std::size_t j = b; j < std::min(n.pos_axis.size(), b + 10); ++j) m += n.pos_axis[j], ++c;
-    m /= static_cast<double>(c);
-    std::printf(" %.1f/%.1f/%.1f", m.x(), m.y(), m.z());
+  auto per_axis = [](const char* what, const std::vector<Eigen::Vector3d>& v) {
+    std::printf("  %s per world axis (1 dof), 2 s bins:", what);
+    for (std::size_t b = 0; b < v.size(); b += 10) {
+      Eigen::Vector3d m = Eigen::Vector3d::Zero();
+      std::size_t c = 0;
+      for (std::size_t j = b; j < std::min(v.size(), b + 10); ++j) m += v[j], ++c;
+      m /= static_cast<double>(c);
+      std::printf(" %.1f/%.1f/%.1f", m.x(), m.y(), m.z());
+    }
+    std::printf("\n");
+  };
+  per_axis("position", n.pos_axis);
+  per_axis("orientation", n.rot_axis);
+  if (!n.pos_err2.empty()) {
+    const Eigen::Vector3d e = n.pos_err2.back().cwiseSqrt() * 1e3;
+    std::printf("  position error at the last scan, RMS over runs: x %.1f, y %.1f, z %.1f mm\n", e.x(), e.y(), e.z());
   }
-  std::printf("\n");
   report("pose", n.pose, 6);
   report("orientation", n.rot, 3);
   report("position", n.pos, 3);
