@@ -241,22 +241,16 @@ namespace {
 // footprint (Gaussian, sigma footprint_rad about the axis) and is placed on the beam's axis at
 // that echo's range, plus range noise: a return's error is along its beam, several centimetres on
 // an oblique surface. No echo beyond 65 deg incidence or 10 m.
+// A scan of one plane through a beam footprint (sonar_sim.h's SonarModel), no echo beyond 65 deg
+// incidence.
 SonarScan footprint_scan(const Plane& pl, double footprint_rad, double range_sigma_m, std::mt19937* rng) {
-  std::normal_distribution<double> N(0.0, 1.0);
-  SonarScan s;
-  for (int py = 0; py < 64; ++py)
-    for (int px = 0; px < 256; ++px) {
-      const Vec3 b = range_pixel_to_point(px, py, 1.0f, 256, 64, 90.0, 40.0).cast<double>().normalized();
-      Vec3 e1 = b.cross(Vec3::UnitZ()).normalized();
-      const Vec3 e2 = b.cross(e1);
-      const Vec3 d = (b + footprint_rad * (N(*rng) * e1 + N(*rng) * e2)).normalized();
-      const double den = pl.n.dot(d);
-      if (!(den > std::cos(65.0 * M_PI / 180.0))) continue;  // no echo beyond 65 deg incidence
-      const double t = pl.d / den;
-      if (t < 0.5 || t > 10.0) continue;
-      s.points_So_m.push_back(((t + range_sigma_m * N(*rng)) * b).cast<float>());
-    }
-  return s;
+  Scene sc;
+  sc.planes.push_back(pl);
+  SonarModel m;
+  m.range_sigma_m = range_sigma_m;
+  m.beam_spread_rad = footprint_rad;
+  m.grazing_cutoff_deg = 65.0;
+  return simulate_scan(sc, Pose(), rng, m, 10.0);
 }
 
 struct PlaneErrors {
@@ -316,6 +310,54 @@ TEST_CASE("beam-chosen feature positions on an oblique plane seen through a beam
     CHECK(b.beyond_3 < 0.02);
     CHECK(v.beyond_3 > 0.05);
   }
+}
+
+TEST_CASE("the test simulator's footprint lengthens ranges on a plane by r sigma^2 / cos^2(incidence)", "[sonar][sim]") {
+  // An echo from the direction d = b + sigma (a e1 + c e2), normalised, of a plane at distance h
+  // has range h / cos(incidence of d); averaged over the Gaussian spread, to second order in
+  // sigma, t0 (1 + sigma^2 / cos^2(incidence of b)) for the beam axis' range t0. The footprint
+  // nees_sonar's over-confidence was traced to (README) is this bias, shared by a surface's returns.
+  const Plane floor{Vec3(0.5, 0.0, -std::sqrt(0.75)), 2.0};  // seen at 20-65 deg incidence
+  const double sigma = 0.04;  // large, for a bias well above the Monte-Carlo error
+  SonarModel m;
+  m.range_sigma_m = 0.0;
+  m.beam_spread_rad = sigma;
+  m.grazing_cutoff_deg = 89.0;
+  Scene sc;
+  sc.planes.push_back(floor);
+  std::mt19937 rng(3);
+  double sum_rel = 0.0, sum_pred = 0.0;
+  long n = 0;
+  for (int scan = 0; scan < 20; ++scan) {
+    std::vector<SimHit> hits;
+    const SonarScan s = simulate_scan(sc, Pose(), &rng, m, 100.0, &hits);
+    REQUIRE(hits.size() == s.points_So_m.size());
+    for (const Eigen::Vector3f& p : s.points_So_m) {
+      const Vec3 b = p.cast<double>().normalized();
+      const double cos_b = floor.n.dot(b);
+      if (cos_b < std::cos(60.0 * M_PI / 180.0)) continue;  // away from grazing: second order holds
+      const double t0 = floor.d / cos_b;
+      sum_rel += p.cast<double>().norm() / t0 - 1.0;
+      sum_pred += sigma * sigma / (cos_b * cos_b);
+      ++n;
+    }
+  }
+  REQUIRE(n > 100000);
+  CAPTURE(n, sum_rel / n, sum_pred / n);
+  // The mean relative change is about 3e-3; its Monte-Carlo error (sigma tan(incidence) per
+  // return) about 3 % of that, the third-order terms a few per cent.
+  CHECK(sum_rel / n == Approx(sum_pred / n).epsilon(0.12));
+  // And the pencil beam has none.
+  std::mt19937 rng2(3);
+  const SonarScan pencil = simulate_scan(sc, Pose(), &rng2, 0.0, 100.0);
+  double worst = 0.0;
+  for (const Eigen::Vector3f& p : pencil.points_So_m) {
+    const Vec3 b = p.cast<double>().normalized();
+    const double cos_b = floor.n.dot(b);
+    if (cos_b < std::cos(60.0 * M_PI / 180.0)) continue;  // (float points: a direction error grows with tan)
+    worst = std::max(worst, std::abs(p.cast<double>().norm() * cos_b / floor.d - 1.0));
+  }
+  CHECK(worst < 1e-5);  // float rounding
 }
 
 TEST_CASE("scattered noise gives no features", "[sonar][features]") {
