@@ -149,6 +149,53 @@ TEST_CASE("sonar points transformed with the true pose lie on world/mesh.ply wit
   CHECK(test::quantile(d0, 1.0) < 2e-3);
 }
 
+TEST_CASE("the sonar's footprint lengthens ranges on the floor by r sigma^2 / cos^2(incidence)", "[sim][sonar]") {
+  // Each echo comes from d = b + sigma (a e1 + c e2), normalised, and is reported on the beam axis
+  // b at the range of d's hit: on a plane that is, averaged over the spread and to second order
+  // in sigma, t0 (1 + sigma^2 / cos^2(incidence)) for the axis' range t0. The filter's sonar
+  // floor and its SIO NEES (README) rest on this bias being the simulator's footprint model.
+  SimConfig c = test::small_config(2.0);
+  c.sonar.range_noise_m = c.sonar.range_noise_per_m = c.sonar.spurious = c.sonar.dropout = 0.0;
+  c.sonar.grazing_cutoff_deg = 89.0;
+  c.sonar.grazing_soft_deg = 0.0;
+  const double sigma = 0.04;  // rad: large, for a bias well above the Monte-Carlo error
+  c.sonar.beam_spread_deg = sigma * 180.0 / M_PI;
+  const World world = build_world(c.world);
+  const SonarSimulator sonar(world, c.sonar);
+  // 0.5 m above the floor (z = 0), looking straight down (sonar x to world -z, y to y, z to x):
+  // the floor in the fan is clear (from 1.5 m the tank's objects enter the footprints of the
+  // outer beams and shorten their echoes).
+  Pose T_WSo;
+  T_WSo.R << 0, 0, 1, 0, 1, 0, -1, 0, 0;
+  T_WSo.p = Vec3(0.0, 0.0, 0.5);
+  double sum_rel = 0.0, sum_pred = 0.0;
+  long n = 0, far = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const SonarScan s = sonar.scan(T_WSo, 0, seed);
+    for (const Eigen::Vector3f& p : s.points_So_m) {
+      const Vec3 b_W = T_WSo.R * p.cast<double>().normalized();
+      SurfaceHit axis;
+      if (!world.ray_cast(T_WSo.p, b_W, 100.0, &axis) || axis.n_W.z() < 0.999 || std::abs(axis.p_W.z()) > 1e-6)
+        continue;  // the beam's axis is not on the floor
+      const double rel = p.cast<double>().norm() / axis.t - 1.0;
+      if (std::abs(rel) > 0.3) {  // the echo came from an object beside the axis' floor point
+        ++far;
+        continue;
+      }
+      const double cos_inc = -axis.n_W.dot(b_W);
+      sum_rel += rel;
+      sum_pred += sigma * sigma / (cos_inc * cos_inc);
+      ++n;
+    }
+  }
+  CAPTURE(n, far, sum_rel / n, sum_pred / n);
+  REQUIRE(n > 100000);
+  CHECK(far < n / 100);
+  // The mean relative change is about 2e-3; its Monte-Carlo error (sigma tan(incidence) per echo)
+  // a few per cent of that.
+  CHECK(sum_rel / n == Approx(sum_pred / n).epsilon(0.12));
+}
+
 TEST_CASE("sonar beams follow the DATASET.md pixel formula", "[sim][sonar]") {
   const Vec3 left_top = sonar_beam_direction(0, 0, 256, 64, 90, 40);
   // px = 0: yaw = -45 deg (left, y < 0); py = 0: pitch = -20 deg, z = -sin(pitch) > 0 (down).
