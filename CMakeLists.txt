@@ -22,6 +22,23 @@ if(VISO_NATIVE)
   check_cxx_compiler_flag(-march=native VISO_HAS_MARCH_NATIVE)
   if(VISO_HAS_MARCH_NATIVE)
     add_compile_options(-march=native)
+    # GCC 12.1-12.2 (Debian 12's is 12.2) reports its own AVX-512 intrinsics' deliberately
+    # undefined operands (_mm256_undefined_pd in avx512fintrin.h) as uninitialised wherever
+    # Eigen's AVX-512 kernels are inlined (GCC bug 105593, fixed in 12.3), and Eigen's 8-wide
+    # stores in dead branches for 2x2 blocks as out of bounds: about 1900 false warnings on an
+    # AVX-512 build machine, which would bury a real one. Off there only; other CPUs and
+    # compilers keep these warnings.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12
+       AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 12.3)
+      include(CheckCXXSourceCompiles)
+      set(CMAKE_REQUIRED_FLAGS -march=native)
+      check_cxx_source_compiles("#ifndef __AVX512F__\n#error no AVX-512\n#endif\nint main() { return 0; }"
+                                VISO_NATIVE_HAS_AVX512)
+      unset(CMAKE_REQUIRED_FLAGS)
+      if(VISO_NATIVE_HAS_AVX512)
+        add_compile_options(-Wno-uninitialized -Wno-maybe-uninitialized -Wno-array-bounds)
+      endif()
+    endif()
   endif()
 endif()
 add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16)
