@@ -166,6 +166,7 @@ TEST_CASE("corrupted copies: reported with offsets, intact packets still read", 
 
 #include <filesystem>
 
+#include "../common/sonar_recording_sequence.h"
 #include "viso/core/dataset.h"
 
 TEST_CASE("DatasetReader reads .sonar recordings in sonar0/ through load_sonar_recording",
@@ -175,35 +176,8 @@ TEST_CASE("DatasetReader reads .sonar recordings in sonar0/ through load_sonar_r
   REQUIRE(rec.scans.size() == 6);
   const fs::path dir = fs::path(VISO_BINARY_DIR) / "test_sonar_seq";
   fs::remove_all(dir);
-  {
-    DatasetWriter w(dir.string());
-    SensorInfo imu;
-    imu.name = "imu0";
-    imu.sensor_type = "imu";
-    imu.rate_hz = 200;
-    imu.imu = ImuNoise{};
-    w.write_sensor(imu);
-    SensorInfo son;
-    son.name = "sonar0";
-    son.sensor_type = "sonar3d";
-    son.rate_hz = 5;
-    son.sonar = SonarGeometry{};
-    w.write_sensor(son);
-    // IMU around the recording's (wall-clock) ping times.
-    for (TimeNs t = rec.scans.front().t_ns - 100000000; t < rec.scans.back().t_ns + 100000000; t += 5000000) {
-      ImuSample s;
-      s.t_ns = t;
-      s.accel_mps2 = Vec3(0, 0, 9.81);
-      w.add_imu(s);
-    }
-    w.close();
-  }
   // A sonar + IMU sequence: no cameras, the sonar as a native recording instead of PCD files.
-  fs::remove_all(dir / "mav0" / "cam0");
-  fs::remove_all(dir / "mav0" / "cam1");
-  fs::remove_all(dir / "mav0" / "sonar0" / "data");
-  fs::remove(dir / "mav0" / "sonar0" / "data.csv");
-  fs::copy_file(kShip, dir / "mav0" / "sonar0" / "ship_short.sonar");
+  viso_test::write_sonar_recording_sequence(dir, kShip, rec.scans.front().t_ns, rec.scans.back().t_ns);
   DatasetReaderOptions opt;
   opt.sonar_recording_loader = load_sonar_recording;
   std::vector<std::string> warnings;

@@ -6,9 +6,9 @@
 #include "viso/calib/overlay.h"
 #include "viso/core/csv.h"
 #include "viso/core/dataset.h"
-#include "viso/sonar/sonar_file.h"
 #include "viso/tools/calibration_runner.h"
 #include "viso/tools/system.h"
+#include "viso/tools/sequence_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -50,8 +50,7 @@ CalibrationRunResult run_calibration(const CalibrationRunOptions& opt) {
   cfg.run.realtime = false;
   cfg.calib.sonar_extrinsic_known = false;  // sonar0/sensor.yaml's extrinsic is ignored
   fs::create_directories(opt.out_dir);
-  DatasetReaderOptions ro;
-  ro.sonar_recording_loader = sonar::load_sonar_recording;
+  DatasetReaderOptions ro = sequence_reader_options();
   DatasetReader reader(opt.sequence, ro, [&r](const std::string& w) { r.warnings.push_back(w); });
   const RigCalibration& rig = reader.rig();
   if (!rig.cam0 || !rig.cam0->camera) throw InputError(opt.sequence + ": viso calib needs cam0 with intrinsics");

@@ -21,6 +21,7 @@
 #include "viso/tools/eval_report.h"
 #include "viso/tools/progress.h"
 #include "viso/tools/run.h"
+#include "viso/tools/sequence_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -97,7 +98,7 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
       if (e.name == "cam0") T_BC0 = e.T_BS;
       if (e.name == "sonar0") T_BSo = e.T_BS;
     }
-    DatasetReaderOptions ro;
+    DatasetReaderOptions ro = sequence_reader_options();
     ro.load_images = false;
     DatasetReader reader(seq.string(), ro);
     const auto& scans = reader.sonar_index();

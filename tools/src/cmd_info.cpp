@@ -9,6 +9,7 @@
 #include "viso/core/csv.h"
 #include "viso/core/dataset.h"
 #include "viso/tools/commands.h"
+#include "viso/tools/sequence_reader.h"
 
 namespace viso::cli {
 namespace {
@@ -54,7 +55,7 @@ void print_series(const std::string& name, const Series& s, const SensorCounts& 
 
 int run_info(const std::string& seq) {
   std::vector<std::string> warnings;
-  DatasetReaderOptions opt;
+  DatasetReaderOptions opt = sequence_reader_options();
   opt.load_images = false;
   DatasetReader reader(seq, opt, [&](const std::string& w) { warnings.push_back(w); });
   std::map<std::string, Series> series;

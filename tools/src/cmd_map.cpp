@@ -13,11 +13,11 @@
 #include "viso/core/csv.h"
 #include "viso/core/dataset.h"
 #include "viso/map/sequence_mapping.h"
-#include "viso/sonar/sonar_file.h"
 #include "viso/tools/commands.h"
 #include "viso/tools/eval_align.h"
 #include "viso/tools/progress.h"
 #include "viso/tools/system_config.h"
+#include "viso/tools/sequence_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -62,10 +62,9 @@ int run_map(const MapArgs& a) {
   const SystemConfig cfg = load_system_config(a.config);
   fs::create_directories(a.out);
   std::vector<std::string> warnings;
-  DatasetReaderOptions ro;
+  DatasetReaderOptions ro = sequence_reader_options();
   ro.use_imu = false;
   ro.load_images = false;  // map_sequence decodes only the left images it uses
-  ro.sonar_recording_loader = sonar::load_sonar_recording;
   DatasetReader reader(a.seq, ro, [&warnings](const std::string& w) { warnings.push_back(w); });
   nlohmann::json j;
   j["sequence"] = a.seq;

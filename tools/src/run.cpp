@@ -12,8 +12,8 @@
 #include "viso/core/dataset.h"
 #include "viso/core/trajectory_io.h"
 #include "viso/map/triangle_mesh.h"
-#include "viso/sonar/sonar_file.h"
 #include "viso/tools/system.h"
+#include "viso/tools/sequence_reader.h"
 
 namespace fs = std::filesystem;
 
@@ -152,9 +152,8 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   std::vector<std::string> warnings;
   auto warn = [&](const std::string& w) { warnings.push_back(w); };
 
-  DatasetReaderOptions ro;
+  DatasetReaderOptions ro = sequence_reader_options();
   ro.use_cameras = r.mode != "sio" || opt.config.run.build_map;
-  ro.sonar_recording_loader = sonar::load_sonar_recording;
   ro.decode_ahead_frames = std::max(opt.config.run.decode_ahead_frames, 0);
   ro.decode_threads = std::max(opt.config.run.decode_threads, 1);
   // Colour is used only to colour the map and the calibration's overlay; otherwise the images

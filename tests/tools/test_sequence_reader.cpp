@@ -1,0 +1,70 @@
+// Every command opens a sequence folder with sequence_reader_options(): a folder whose sonar0
+// holds a native recording (the real shared/data/ship_short.sonar) instead of PCD files is read
+// the same way by the reader and by `viso info` (which once rejected it: "no reader was given").
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "../common/process_temp_dir.h"
+#include "../common/sonar_recording_sequence.h"
+#include "viso/core/dataset.h"
+#include "viso/tools/commands.h"
+#include "viso/tools/sequence_reader.h"
+
+namespace fs = std::filesystem;
+using namespace viso;
+
+namespace {
+const std::string kShip = std::string(VISO_SHARED_DATA) + "/ship_short.sonar";
+}  // namespace
+
+TEST_CASE("a sequence with a native .sonar recording opens in the reader and in viso info", "[tools][dataset]") {
+  const viso_test::ScopedTempDir tmp("sonar_recording_seq");
+  const fs::path dir = fs::path(tmp.dir) / "seq";
+  // The recording's ping times, read once with the same loader.
+  std::vector<std::string> warnings;
+  const auto scans = sequence_reader_options().sonar_recording_loader(kShip, [&](const std::string& w) {
+    warnings.push_back(w);
+  });
+  REQUIRE(scans.size() == 6);
+  viso_test::write_sonar_recording_sequence(dir, kShip, scans.front().t_ns, scans.back().t_ns);
+
+  SECTION("the reader returns the six scans in time order, with the IMU") {
+    DatasetReader reader(dir.string(), sequence_reader_options(), [&](const std::string& w) { warnings.push_back(w); });
+    Measurement m;
+    int n_scans = 0, n_imu = 0;
+    TimeNs last = 0;
+    while (reader.next(&m)) {
+      CHECK(timestamp_of(m) >= last);
+      last = timestamp_of(m);
+      if (const auto* s = std::get_if<SonarScan>(&m)) {
+        CHECK(s->t_ns == scans[n_scans].t_ns);
+        CHECK(s->points_So_m.size() == scans[n_scans].points_So_m.size());
+        ++n_scans;
+      } else if (std::holds_alternative<ImuSample>(m)) {
+        ++n_imu;
+      }
+    }
+    CHECK(n_scans == 6);
+    CHECK(n_imu > 100);
+    CHECK(warnings.empty());
+  }
+
+  SECTION("viso info accepts the folder") {
+    CLI::App app("viso");
+    cli::ExitCode rc;
+    cli::register_info(app, rc);
+    const std::vector<std::string> args = {dir.string(), "info"};  // CLI11 parses a reversed list
+    std::vector<std::string> argv = args;
+    app.parse(argv);
+    CHECK(rc.value == 0);
+  }
+
+  SECTION("without the sonar library's loader the reader says what is missing") {
+    CHECK_THROWS_WITH(DatasetReader(dir.string(), DatasetReaderOptions{}),
+                      Catch::Contains("holds .sonar recordings but no reader"));
+  }
+}
