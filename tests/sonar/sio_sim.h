@@ -24,6 +24,7 @@ struct SioNees {
   std::vector<double> pose, rot, pos;
   std::vector<Eigen::Vector3d> pos_axis;  // e_i^2 / C_ii of the position per world axis (1 dof each)
   std::vector<Eigen::Vector3d> pos_err2;  // e_i^2 of the position per world axis [m^2]
+  std::vector<Eigen::Vector3d> pos_err;   // e_i of the position per world axis [m]: a bias the runs share
   std::vector<Eigen::Vector3d> rot_axis;  // e_i^2 / C_ii of the orientation per world axis (1 dof each)
   double chi2_sum = 0.0;  // r^T S^-1 r of the applied (QR-compressed) sonar updates, summed
   long rows = 0;          // and their rows: chi2_sum / rows is 1 for a consistent noise model
@@ -97,10 +98,12 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, in
           sum.pos.push_back(0.0);
           sum.pos_axis.push_back(Eigen::Vector3d::Zero());
           sum.pos_err2.push_back(Eigen::Vector3d::Zero());
+          sum.pos_err.push_back(Eigen::Vector3d::Zero());
           sum.rot_axis.push_back(Eigen::Vector3d::Zero());
         }
         sum.rot_axis[scan] += e.head<3>().cwiseAbs2().cwiseQuotient(C.topLeftCorner<3, 3>().diagonal());
         sum.pos_err2[scan] += e.tail<3>().cwiseAbs2();
+        sum.pos_err[scan] += e.tail<3>();
         sum.pos_axis[scan] += e.tail<3>().cwiseAbs2().cwiseQuotient(C.bottomRightCorner<3, 3>().diagonal());
         sum.pose[scan] += e.dot(C.ldlt().solve(e));
         sum.rot[scan] += e.head<3>().dot(C.topLeftCorner<3, 3>().ldlt().solve(e.head<3>()));
@@ -113,6 +116,7 @@ inline SioNees sio_nees(int runs, double T, const SonarUpdaterParams& params, in
     for (double& x : *v) x /= runs;
   for (Eigen::Vector3d& x : sum.pos_axis) x /= runs;
   for (Eigen::Vector3d& x : sum.pos_err2) x /= runs;
+  for (Eigen::Vector3d& x : sum.pos_err) x /= runs;
   for (Eigen::Vector3d& x : sum.rot_axis) x /= runs;
   return sum;
 }

@@ -82,6 +82,8 @@ int main(int argc, char** argv) {
   if (!n.pos_err2.empty()) {
     const Eigen::Vector3d e = n.pos_err2.back().cwiseSqrt() * 1e3;
     std::printf("  position error at the last scan, RMS over runs: x %.1f, y %.1f, z %.1f mm\n", e.x(), e.y(), e.z());
+    const Eigen::Vector3d m = n.pos_err.back() * 1e3;
+    std::printf("  position error at the last scan, mean over runs (shared by them): x %.1f, y %.1f, z %.1f mm\n", m.x(), m.y(), m.z());
   }
   report("pose", n.pose, 6);
   report("orientation", n.rot, 3);
