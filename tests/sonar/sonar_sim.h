@@ -137,12 +137,13 @@ inline SonarScan simulate_scan(const Scene& scene, const Pose& T_WSo, std::mt199
       Eigen::Vector3d n_W;
       int id;
       const bool found = scene.raycast(T_WSo.p, d_W, &t, &n_W, &id) && t <= range_max_m;
-      if (pencil) {  // the pencil beam draws one number per return, as it always has
-        if (!found) continue;
-        const double r = t + (m.range_sigma_m > 0 ? m.range_sigma_m * N(*rng) : 0.0);
+      auto surface_return = [&](double r) {  // reported on the beam axis b at range r
         s.points_So_m.push_back((r * b_So).cast<float>());
         s.intensity.push_back(100.0f);
         if (hits) hits->push_back({T_WSo.p + t * d_W, n_W, id});
+      };
+      if (pencil) {  // the pencil beam draws one number per return, as it always has
+        if (found) surface_return(t + (m.range_sigma_m > 0 ? m.range_sigma_m * N(*rng) : 0.0));
         continue;
       }
       const double u_drop = U(*rng), u_graze = U(*rng), u_spur = U(*rng), u_r = U(*rng), n_r = N(*rng);
@@ -150,10 +151,7 @@ inline SonarScan simulate_scan(const Scene& scene, const Pose& T_WSo, std::mt199
         const double cos_inc = std::abs(n_W.dot(d_W));
         const double keep = std::clamp((cos_inc - cos_cut) / std::max(cos_soft - cos_cut, 1e-6), 0.0, 1.0);
         if (u_graze < keep && u_drop >= m.dropout) {
-          const double r = t + (m.range_sigma_m + m.range_sigma_per_m * t) * n_r;
-          s.points_So_m.push_back((r * b_So).cast<float>());
-          s.intensity.push_back(100.0f);
-          if (hits) hits->push_back({T_WSo.p + t * d_W, n_W, id});
+          surface_return(t + (m.range_sigma_m + m.range_sigma_per_m * t) * n_r);
           continue;
         }
       }

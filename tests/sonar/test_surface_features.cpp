@@ -237,12 +237,10 @@ TEST_CASE("surface curvature on a cylinder and a plane", "[sonar][features]") {
 
 namespace {
 
-// A scan of one plane in which each beam's echo comes from a random direction inside its
-// footprint (Gaussian, sigma footprint_rad about the axis) and is placed on the beam's axis at
-// that echo's range, plus range noise: a return's error is along its beam, several centimetres on
-// an oblique surface. No echo beyond 65 deg incidence or 10 m.
-// A scan of one plane through a beam footprint (sonar_sim.h's SonarModel), no echo beyond 65 deg
-// incidence.
+// A scan of one plane through a beam footprint (sonar_sim.h's SonarModel): each beam's echo comes
+// from a random direction inside its footprint (Gaussian, sigma footprint_rad about the axis) and
+// is placed on the beam's axis at that echo's range, plus range noise, so a return's error is along
+// its beam, several centimetres on an oblique surface. No echo beyond 65 deg incidence or 10 m.
 SonarScan footprint_scan(const Plane& pl, double footprint_rad, double range_sigma_m, std::mt19937* rng) {
   Scene sc;
   sc.planes.push_back(pl);
