@@ -187,10 +187,16 @@ DatasetReader::DatasetReader(const std::string& seq_dir, DatasetReaderOptions op
     if (!fs::exists(imu_dir / "data.csv")) throw InputError((imu_dir / "data.csv").string() + ": missing");
     imu_ = std::make_unique<ImuStream>((imu_dir / "data.csv").string(), warn_, &counts_["imu0"], rig_.imu0.rate_hz);
   }
-  auto load_sensor = [&](const std::string& name) -> std::optional<SensorInfo> {
+  // A sensor folder without its sensor.yaml stops the run when the sensor is used; when it is
+  // not (a camera folder in a sonar-only run, say), the folder is ignored and the run says so.
+  auto load_sensor = [&](const std::string& name, bool used) -> std::optional<SensorInfo> {
     const fs::path d = mav / name;
     if (!fs::is_directory(d)) return std::nullopt;
-    if (!fs::exists(d / "sensor.yaml")) throw InputError((d / "sensor.yaml").string() + ": missing");
+    if (!fs::exists(d / "sensor.yaml")) {
+      if (used) throw InputError((d / "sensor.yaml").string() + ": missing");
+      emit(warn_, (d / "sensor.yaml").string() + ": missing; " + name + " is not used, so the folder is ignored");
+      return std::nullopt;
+    }
     return read_sensor_yaml((d / "sensor.yaml").string(), name);
   };
   auto load_index = [&](const std::string& name) {
@@ -202,9 +208,9 @@ DatasetReader::DatasetReader(const std::string& seq_dir, DatasetReaderOptions op
     counts_[name].skipped += skipped;
     return rows;
   };
-  rig_.cam0 = load_sensor("cam0");
-  rig_.cam1 = load_sensor("cam1");
-  rig_.sonar0 = load_sensor("sonar0");
+  rig_.cam0 = load_sensor("cam0", opt_.use_cameras);
+  rig_.cam1 = load_sensor("cam1", opt_.use_cameras);
+  rig_.sonar0 = load_sensor("sonar0", opt_.use_sonar);
   if (rig_.cam0 && !rig_.cam0->camera) throw InputError("cam0/sensor.yaml: not a camera");
   if (rig_.cam1 && !rig_.cam1->camera) throw InputError("cam1/sensor.yaml: not a camera");
   if (rig_.cam0) cam0_rows_ = load_index("cam0");
@@ -479,22 +485,28 @@ struct DatasetWriter::Files {
   bool closed = false;
 };
 
+namespace {
+
+void open_csv(std::ofstream& o, const fs::path& p, const char* header) {
+  fs::create_directories(p.parent_path() / "data");
+  o.open(p);
+  if (!o) throw InputError(p.string() + ": cannot write file");
+  o << header << '\n';
+  o << std::setprecision(17);
+}
+
+}  // namespace
+
+// The IMU and ground-truth files always exist; a camera or sonar folder is made with its first
+// data (or its sensor.yaml), so a sequence without a sensor has no empty folder for it.
 DatasetWriter::DatasetWriter(const std::string& seq_dir) : dir_(seq_dir), f_(std::make_unique<Files>()) {
   const fs::path mav = fs::path(seq_dir) / "mav0";
-  for (const char* d : {"imu0", "cam0/data", "cam1/data", "sonar0/data", "state_groundtruth_estimate0"})
-    fs::create_directories(mav / d);
-  auto open = [&](std::ofstream& o, const fs::path& p, const char* header) {
-    o.open(p);
-    if (!o) throw InputError(p.string() + ": cannot write file");
-    o << header << '\n';
-    o << std::setprecision(17);
-  };
-  open(f_->imu, mav / "imu0" / "data.csv",
-       "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
-       "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]");
-  open(f_->cam0, mav / "cam0" / "data.csv", "#timestamp [ns],filename");
-  open(f_->cam1, mav / "cam1" / "data.csv", "#timestamp [ns],filename");
-  open(f_->sonar, mav / "sonar0" / "data.csv", "#timestamp [ns],filename");
+  for (const char* d : {"imu0", "state_groundtruth_estimate0"}) fs::create_directories(mav / d);
+  f_->imu.open(mav / "imu0" / "data.csv");
+  if (!f_->imu) throw InputError((mav / "imu0" / "data.csv").string() + ": cannot write file");
+  f_->imu << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+             "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  f_->imu << std::setprecision(17);
 }
 
 DatasetWriter::~DatasetWriter() {
@@ -519,6 +531,10 @@ void DatasetWriter::add_stereo(TimeNs t_ns, const cv::Mat& left, const cv::Mat& 
   const fs::path mav = fs::path(dir_) / "mav0";
   const std::string name = std::to_string(t_ns) + ".png";
   const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 1};
+  if (!f_->cam0.is_open()) {
+    open_csv(f_->cam0, mav / "cam0" / "data.csv", "#timestamp [ns],filename");
+    open_csv(f_->cam1, mav / "cam1" / "data.csv", "#timestamp [ns],filename");
+  }
   if (!cv::imwrite((mav / "cam0" / "data" / name).string(), left, params) ||
       !cv::imwrite((mav / "cam1" / "data" / name).string(), right, params))
     throw InputError((mav / "cam0" / "data" / name).string() + ": cannot write image");
@@ -528,6 +544,8 @@ void DatasetWriter::add_stereo(TimeNs t_ns, const cv::Mat& left, const cv::Mat& 
 
 void DatasetWriter::add_sonar(const SonarScan& scan) {
   const std::string name = std::to_string(scan.t_ns) + ".pcd";
+  if (!f_->sonar.is_open())
+    open_csv(f_->sonar, fs::path(dir_) / "mav0" / "sonar0" / "data.csv", "#timestamp [ns],filename");
   write_pcd((fs::path(dir_) / "mav0" / "sonar0" / "data" / name).string(), scan);
   f_->sonar << scan.t_ns << ',' << name << '\n';
 }

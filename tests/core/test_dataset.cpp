@@ -303,6 +303,57 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
   });
 }
 
+TEST_CASE("a sequence without cameras: no camera folders written, an unused one without sensor.yaml is skipped", "[dataset]") {
+  // A sonar + IMU recording (`viso sim` with the camera off, or an SIO vehicle): the writer makes
+  // no camera folder, and the reader opens it for a sonar-only run.
+  const fs::path root = viso_test::process_temp_dir() / "viso_test_no_camera_seq";
+  fs::remove_all(root);
+  {
+    DatasetWriter w(root.string());
+    SensorInfo imu;
+    imu.name = "imu0", imu.sensor_type = "imu", imu.rate_hz = 200, imu.imu = ImuNoise{};
+    w.write_sensor(imu);
+    SensorInfo so;
+    so.name = "sonar0", so.sensor_type = "sonar3d", so.rate_hz = 5, so.sonar = SonarGeometry{};
+    w.write_sensor(so);
+    for (int i = 0; i < 10; ++i) {
+      ImuSample s;
+      s.t_ns = 1000 + i * 5000000LL;
+      s.accel_mps2 = Vec3(0, 0, 9.81);
+      w.add_imu(s);
+    }
+    SonarScan sc;
+    sc.t_ns = 3000;
+    sc.points_So_m = {Eigen::Vector3f(1, 2, 3)};
+    sc.intensity = {0.5f};
+    w.add_sonar(sc);
+  }
+  CHECK_FALSE(fs::exists(root / "mav0/cam0"));
+  CHECK_FALSE(fs::exists(root / "mav0/cam1"));
+  REQUIRE(fs::exists(root / "mav0/sonar0/data.csv"));
+  {
+    DatasetReader r(root.string());
+    CHECK_FALSE(r.rig().cam0.has_value());
+    REQUIRE(r.rig().sonar0.has_value());
+    int scans = 0;
+    Measurement m;
+    while (r.next(&m)) scans += std::holds_alternative<SonarScan>(m);
+    CHECK(scans == 1);
+  }
+  // A camera folder left without its sensor.yaml (an empty export, say): a run that uses the
+  // cameras stops naming the file; a run without cameras skips the folder and says so.
+  fs::create_directories(root / "mav0/cam0/data");
+  std::ofstream(root / "mav0/cam0/data.csv") << "#timestamp [ns],filename\n";
+  CHECK_THROWS_WITH(DatasetReader(root.string()), Catch::Contains("cam0/sensor.yaml: missing"));
+  DatasetReaderOptions no_cam;
+  no_cam.use_cameras = false;
+  std::vector<std::string> warnings;
+  DatasetReader r(root.string(), no_cam, [&](const std::string& w) { warnings.push_back(w); });
+  CHECK_FALSE(r.rig().cam0.has_value());
+  REQUIRE(warnings.size() == 1);
+  CHECK_THAT(warnings[0], Catch::Contains("cam0/sensor.yaml: missing") && Catch::Contains("not used"));
+}
+
 TEST_CASE("decoding ahead on worker threads gives the same measurements, warnings and counts", "[dataset]") {
   const fs::path root = make_quirky_sequence();
   // One more fault: an image file that exists but is not a PNG.

@@ -1,6 +1,7 @@
 // Monte-Carlo NEES and timing benchmark of the VIO filter on the feature-level synthetic world:
 //   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.95] [online_calibration=1] [first_seed=100]
 //   [max_tracks] (0: no features, the IMU propagation's own consistency) [tank_radius_m=7]
+//   [pixel_sigma=1] (simulated, and told to the filter)
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
 // the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame.
 #include <algorithm>
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
     cfg.seed = seed0 + s;
     if (argc > 7) cfg.max_tracks = std::atoi(argv[7]);
     if (argc > 8) cfg.tank_radius_m = std::atof(argv[8]);  // landmark distance (parallax)
+    if (argc > 9) cfg.pixel_sigma = mp.sigma_px = std::atof(argv[9]);  // simulated and assumed
     const test::SimFeatureWorld world(cfg);
     res.push_back(test::run_vio(world, fp, mp, seed0 + s));
     times.insert(times.end(), res.back().update_ms.begin(), res.back().update_ms.end());
