@@ -151,7 +151,7 @@ sonar:  # sonar front-end and updater (paper III-C)
   extrinsic_sigma_m: 0.01  # prior sigma of the T_ISo translation [m]
   chi2_probability: 0.95  # per-correspondence chi-square gate
   min_sigma_m: 0.015  # floor of the measurement sigma [m]
-  min_sigma_sio_m: 0.01  # the same in SIO mode (no camera) [m]
+  min_sigma_sio_m: 0.02  # the same in SIO mode (no camera) [m]
   sagitta_noise: false  # point-to-plane: count the surface's sagitta between matched points as noise
   max_correspondences: 120  # residuals per keyframe at most
   anchor_noise: true  # add each scan's feature registration error to its clone (shared by all its pairs)

@@ -58,10 +58,16 @@ struct SonarUpdaterParams {
   // that nothing models, and where the camera is good that bias, not the vision, limits VISO
   // (60 s, 1 cm -> 1.5 cm: VISO tank_normal 0.046 -> 0.036 % of distance, seed 2 0.052 ->
   // 0.029 %, tank_dark 0.171 -> 0.145 %, tank_dark seed 2 0.163 -> 0.171 %). Without a camera
-  // (SIO) the floor stays 1 cm, for the reason given at pair_sigma_sio_m (1.5 cm: lake 0.32 ->
-  // 0.74 %, tank_normal seed 2 0.23 -> 0.29 %, tank_normal 0.31 -> 0.28 %, turbid 0.52 -> 0.45 %).
+  // (SIO) the floor is 2 cm. It was 1 cm (the reason given at pair_sigma_sio_m), which held on
+  // the simulator's default sonar but not on narrower or coarser ones: 40 s sequences with a
+  // 60 x 20 deg field of view ran away at 10 and 76 % of distance, a sonar tilted 35 deg down at
+  // 7.5 %, and on a 0.8 deg footprint the position NEES was 29-47 % inside the band. With 2 cm
+  // (2026-12-18): those 2.5 / 2.7 / 4.1 %, the mean over 16 sequences of other sonars, mountings
+  // and paths 2.76 -> 1.11 % (median 0.43 -> 0.36 %), nine 60 s tank_normal / lake / turbid runs
+  // the same on average (0.204 %), the footprint NEES 50-78 % inside; 1.5 cm and 2.5-3 cm did worse
+  // on the 16 (2.22, 1.65, 1.39 %).
   double min_sigma_m = 0.015;
-  double min_sigma_sio_m = 0.01;
+  double min_sigma_sio_m = 0.02;
   // Point-to-plane rows: the sagitta of the surface between the matched points (estimated from
   // the angle between their normals) counted as noise. The tangent plane of a keyframe feature
   // misses a curved surface by about that much at the current feature: on the tank's cylinders
