@@ -80,6 +80,9 @@ void project_out_degenerate(filter::LinearSystem& ls, int row0, int m, int col_i
   const Eigen::SelfAdjointEigenSolver<Mat6> es(0.5 * (I_m + I_m.transpose()));
   const double lambda_max = es.eigenvalues().maxCoeff();
   if (!(lambda_max > 0.0)) return;
+  const double lambda_min = std::max(es.eigenvalues().minCoeff(), 0.0);
+  st->min_pair_condition = std::fmin(st->min_pair_condition, lambda_min > 0.0 ? std::sqrt(lambda_max / lambda_min)
+                                                                              : std::numeric_limits<double>::infinity());
   const Mat6 C = P.block<6, 6>(col_i, col_i) + P.block<6, 6>(col_k, col_k) - P.block<6, 6>(col_i, col_k) -
                  P.block<6, 6>(col_k, col_i);
   const Mat6 C_m = s_inv.cwiseInverse().asDiagonal() * C * s_inv.cwiseInverse().asDiagonal();  // S C S

@@ -120,6 +120,7 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
         build_sonar_system(f.state(), *clone, feats, pairs, ext_, T_ISo_fixed_, opt, &ss);
     step_.gated_out = ss.gated_out;
     step_.degenerate_directions = ss.degenerate_directions;
+    step_.min_pair_condition = ss.min_pair_condition;
     stats_.gated_out += ss.gated_out;
     if (ls.rows() > 0) {
       filter::compress(ls);  // whitened: QR keeps the update identical

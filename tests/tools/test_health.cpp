@@ -3,7 +3,9 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <random>
 
+#include "../sonar/sonar_sim.h"
 #include "viso/tools/system.h"
 
 using namespace viso;
@@ -66,4 +68,66 @@ TEST_CASE("health: scans that never update are 'sonar lost', a runaway speed is 
   // (each pose is the state propagated to its ping, also when the scan gives no update).
   CHECK(count_with(w, "the estimate has diverged") == 1);
   CHECK(count_with(w, "t = 13.700 s: the estimate has diverged") == 1);
+}
+
+namespace {
+
+// SIO on a simulated scene (tests/sonar/sonar_sim.h, pencil beam with 1 cm range noise): still for
+// 2 s, then a smooth start to 0.25 m/s along +x, heading +x, for `seconds` in all; noise-free IMU.
+std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double seconds, SystemCounts* counts) {
+  SystemConfig cfg;
+  cfg.run.mode = "sio";
+  cfg.run.build_map = false;
+  RigCalibration rig = imu_and_sonar();
+  rig.sonar0->T_BS = sonar::testing::sim_T_ISo();
+  System sys(cfg, rig);
+  std::mt19937 rng(3);
+  const TimeNs t0 = sec_to_ns(10.0);
+  const Vec3 g_W(0, 0, -9.81);
+  for (int k = 0; k <= static_cast<int>(seconds * 200); ++k) {
+    const double t = 0.005 * k, tau = std::clamp(t - 2.0, 0.0, 2.0);
+    double x = 0.125 * (tau - 2.0 / M_PI * std::sin(M_PI * tau / 2.0)), a = 0.125 * M_PI / 2.0 * std::sin(M_PI * tau / 2.0);
+    if (t > 4.0) x = 0.25 + 0.25 * (t - 4.0), a = 0.0;
+    ImuSample s;
+    s.t_ns = t0 + sec_to_ns(t);
+    s.gyro_radps.setZero();
+    s.accel_mps2 = Vec3(a, 0.0, 0.0) - g_W;
+    sys.feed(Measurement{s});
+    if (k % 40 == 20) {
+      SonarScan scan = sonar::testing::simulate_scan(scene, Pose(Mat3::Identity(), Vec3(x, 0, 0)) * sonar::testing::sim_T_ISo(), &rng, 0.01);
+      scan.t_ns = s.t_ns;
+      scan.source = "test";
+      sys.feed(Measurement{scan});
+    }
+  }
+  REQUIRE(sys.initialized());
+  *counts = sys.counts();
+  return sys.warnings();
+}
+
+}  // namespace
+
+TEST_CASE("health: without a camera, one wall and the floor alone in view for 5 s are reported", "[tools][health]") {
+  // A corridor: the floor and one wall along the motion, nothing across it. Every scan pair
+  // constrains the motion along the wall far worse than across it (best pairs' condition above
+  // health.weak_condition, 30), so after health.weak_geometry_s (5 s) the run says so, once.
+  sonar::testing::Scene corridor;
+  corridor.planes.push_back({Vec3(0, 0, 1), -3.0});   // floor z = -3
+  corridor.planes.push_back({Vec3(0, -1, 0), -6.0});  // wall y = 6
+  SystemCounts c;
+  std::vector<std::string> w = sio_warnings(corridor, 12.0, &c);
+  std::string all;
+  for (const auto& x : w) all += x + "; ";
+  INFO(all);
+  CHECK(count_with(w, "weakly constrained") == 1);
+  CHECK(c.sonar_weak_stretches == 1);
+  CHECK(c.sonar_weak_scans > 25);
+  // The simulated tank (walls ahead and to both sides, pillars and boulders): nothing to report.
+  w = sio_warnings(sonar::testing::tank_scene(), 12.0, &c);
+  all.clear();
+  for (const auto& x : w) all += x + "; ";
+  INFO(all);
+  CHECK(count_with(w, "weakly constrained") == 0);
+  CHECK(c.sonar_weak_stretches == 0);
+  CHECK(c.sonar_weak_scans < 5);
 }

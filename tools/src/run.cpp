@@ -76,7 +76,9 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
                  {"sonar_features", c.sonar_features},
                  {"sonar_inliers", c.sonar_inliers},
                  {"sonar_correspondences_gated", c.sonar_gated},
-                 {"sonar_degenerate_directions", c.sonar_degenerate_directions}};
+                 {"sonar_degenerate_directions", c.sonar_degenerate_directions},
+                 {"sonar_weak_scans", c.sonar_weak_scans},
+                 {"sonar_weak_stretches", c.sonar_weak_stretches}};
   if (r.accuracy) {
     j["accuracy"] = eval::to_json(*r.accuracy);
     j["accuracy"]["path_length_m"] = r.path_length_m;

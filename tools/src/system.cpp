@@ -164,7 +164,27 @@ void System::on_scan(const SonarScan& s) {
 }
 
 void System::watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st) {
-  char buf[200];
+  char buf[320];
+  // Weak geometry: even the scan's best pair left some direction weakly constrained (NaN: not
+  // measured, sonar.max_condition off).
+  const bool weak = st.keyframes_matched > 0 && st.min_pair_condition > config_.health.weak_condition;
+  counts_.sonar_weak_scans += weak ? 1 : 0;
+  if (!weak) {
+    weak_since_ns_ = -1;
+    weak_reported_ = false;
+  } else if (weak_since_ns_ < 0) {
+    weak_since_ns_ = t_ns;
+  } else if (!visual_ && !weak_reported_ && config_.health.weak_geometry_s > 0.0 &&
+             ns_to_sec(t_ns - weak_since_ns_) >= config_.health.weak_geometry_s) {
+    weak_reported_ = true;
+    ++counts_.sonar_weak_stretches;
+    std::snprintf(buf, sizeof(buf),
+                  "t = %.3f s: since t = %.3f s the sonar has left a direction of the motion weakly constrained "
+                  "(a wall or the floor alone in view); without a camera the position along it follows the IMU "
+                  "and may drift more than its covariance says",
+                  ns_to_sec(t_ns), ns_to_sec(weak_since_ns_));
+    warn(buf);
+  }
   if (st.result.applied) {
     scans_without_update_ = 0;
     if (sonar_lost_) {

@@ -6,6 +6,7 @@
 // the system can be QR-compressed), each correspondence gated by chi-square on its own
 // innovation covariance S = H P H^T + R (P: marginal covariance of the involved blocks). The rows
 // of one keyframe pair share an error (pair_sigma_*), so each pair is whitened as a whole.
+#include <limits>
 #include <vector>
 
 #include "viso/filter/linear_system.h"
@@ -48,6 +49,12 @@ struct SonarSystemOptions {
 struct SonarSystemStats {
   int correspondences = 0, gated_out = 0, rows = 0;
   int degenerate_directions = 0;  // directions projected out (max_condition), summed over pairs
+  // The smallest over the pairs of sqrt(lambda_max / lambda_min) of the rows' information on the
+  // scan's motion (scaled as for max_condition; before any projection): how much worse the
+  // scan's weakest direction is constrained than its best, by its best pair. Computed when
+  // max_condition > 0 (NaN otherwise, and without pairs); infinity for a pair that says nothing
+  // along some direction.
+  double min_pair_condition = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The error with which a scan's features register the scan, as its own per-feature noise implies

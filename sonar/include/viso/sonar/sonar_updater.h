@@ -7,6 +7,7 @@
 //      clones and the online extrinsic T_ISo (III-C.4), chi-square gated -> one EKF update
 //   -> keyframe policy: the scan becomes a keyframe (its clone stays in the window, the oldest
 //      keyframe's clone is marginalised beyond K) or its clone is marginalised.
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -165,6 +166,7 @@ struct SonarUpdateStep {
   double features_ms = 0, association_ms = 0, update_ms = 0;
   int points = 0, features = 0, keyframes_matched = 0, inliers = 0, rows = 0, gated_out = 0;
   int degenerate_directions = 0;  // directions projected out of its pairs (max_condition)
+  double min_pair_condition = std::numeric_limits<double>::quiet_NaN();  // SonarSystemStats'
   bool new_keyframe = false;
   filter::UpdateResult result;
 };

@@ -33,6 +33,8 @@ struct SystemCounts {
   long long zupts = 0;
   long long sonar_updates = 0, sonar_gated = 0, sonar_inliers = 0, sonar_features = 0;
   long long sonar_degenerate_directions = 0;  // scan-pair motion directions left to the IMU (sonar.max_condition)
+  long long sonar_weak_scans = 0;  // scans all of whose pairs left a direction weakly constrained
+  long long sonar_weak_stretches = 0;  // without a camera: such stretches longer than health.weak_geometry_s
   TimeNs init_t_ns = -1;
 };
 
@@ -95,6 +97,8 @@ class System {
   int scans_without_update_ = 0;  // sonar health: applied-update drought, in scans
   bool sonar_lost_ = false;
   bool diverged_ = false;  // warned once
+  TimeNs weak_since_ns_ = -1;  // first scan of the current stretch of weak scans (-1: none)
+  bool weak_reported_ = false;  // that stretch was reported
   Trajectory trajectory_;
   SystemCounts counts_;
   std::vector<std::string> warnings_;
