@@ -164,7 +164,8 @@ sonar:  # sonar front-end and updater (paper III-C)
 health:  # when the sonar is declared lost and the estimate diverged
   sonar_lost_after_scans: 10  # scans in a row without an applied sonar update before the sonar is declared lost
   max_speed_mps: 5  # an estimated speed above this means the estimate has diverged, m/s
-  weak_geometry_s: 5  # without a camera: report a stretch this long in which the sonar left a direction of the motion weakly constrained, s (0: never)
+  weak_geometry_s: 8  # without a camera: report a stretch this long in which the sonar mostly left a direction of the motion weakly constrained, s (0: never)
+  weak_share: 0.65  # share of weak scans in that stretch
   weak_condition: 30  # a direction constrained this many times worse (sigma) than the best one is weak
 map:  # photometric dense map
   colour:  # camera colourisation

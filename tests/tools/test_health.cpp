@@ -107,10 +107,11 @@ std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double
 
 }  // namespace
 
-TEST_CASE("health: without a camera, one wall and the floor alone in view for 5 s are reported", "[tools][health]") {
+TEST_CASE("health: without a camera, one wall and the floor alone in view for 8 s are reported", "[tools][health]") {
   // A corridor: the floor and one wall along the motion, nothing across it. Every scan pair
   // constrains the motion along the wall far worse than across it (best pairs' condition above
-  // health.weak_condition, 30), so after health.weak_geometry_s (5 s) the run says so, once.
+  // health.weak_condition, 30), so once health.weak_geometry_s (8 s) of mostly weak scans has passed
+  // the run says so, once.
   sonar::testing::Scene corridor;
   corridor.planes.push_back({Vec3(0, 0, 1), -3.0});   // floor z = -3
   corridor.planes.push_back({Vec3(0, -1, 0), -6.0});  // wall y = 6

@@ -169,21 +169,28 @@ void System::watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st) {
   // measured, sonar.max_condition off).
   const bool weak = st.keyframes_matched > 0 && st.min_pair_condition > config_.health.weak_condition;
   counts_.sonar_weak_scans += weak ? 1 : 0;
-  if (!weak) {
-    weak_since_ns_ = -1;
-    weak_reported_ = false;
-  } else if (weak_since_ns_ < 0) {
-    weak_since_ns_ = t_ns;
-  } else if (!visual_ && !weak_reported_ && config_.health.weak_geometry_s > 0.0 &&
-             ns_to_sec(t_ns - weak_since_ns_) >= config_.health.weak_geometry_s) {
-    weak_reported_ = true;
-    ++counts_.sonar_weak_stretches;
-    std::snprintf(buf, sizeof(buf),
-                  "t = %.3f s: since t = %.3f s the sonar has left a direction of the motion weakly constrained "
-                  "(a wall or the floor alone in view); without a camera the position along it follows the IMU "
-                  "and may drift more than its covariance says",
-                  ns_to_sec(t_ns), ns_to_sec(weak_since_ns_));
-    warn(buf);
+  // The share of weak scans over the last weak_geometry_s (once that much has been seen); a
+  // stretch is reported once, and again only after the share has fallen below the limit.
+  const double window_s = config_.health.weak_geometry_s;
+  if (!visual_ && window_s > 0.0) {
+    weak_window_.push_back({t_ns, weak});
+    while (ns_to_sec(t_ns - weak_window_.front().first) > window_s) weak_window_.pop_front();
+    long n_weak = 0;
+    for (const auto& e : weak_window_) n_weak += e.second ? 1 : 0;
+    const double share = static_cast<double>(n_weak) / static_cast<double>(weak_window_.size());
+    const bool full = ns_to_sec(t_ns - weak_window_.front().first) >= 0.9 * window_s;
+    if (share < config_.health.weak_share) {
+      weak_reported_ = false;
+    } else if (full && !weak_reported_) {
+      weak_reported_ = true;
+      ++counts_.sonar_weak_stretches;
+      std::snprintf(buf, sizeof(buf),
+                    "t = %.3f s: over the last %.1f s the sonar left a direction of the motion weakly constrained in "
+                    "%.0f %% of the scans (a wall or the floor alone in view); without a camera the position along it "
+                    "follows the IMU and may drift more than its covariance says",
+                    ns_to_sec(t_ns), window_s, 100.0 * share);
+      warn(buf);
+    }
   }
   if (st.result.applied) {
     scans_without_update_ = 0;

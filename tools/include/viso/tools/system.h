@@ -3,6 +3,7 @@
 // measurement and owns no estimation logic: IMU -> Filter::feed_imu (IMU-rate pose feed), stereo
 // frame -> the visual updater, sonar scan -> the sonar updater; estimated poses -> the map.
 // Replaying a dataset and running live are the same calls to feed().
+#include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -34,7 +35,7 @@ struct SystemCounts {
   long long sonar_updates = 0, sonar_gated = 0, sonar_inliers = 0, sonar_features = 0;
   long long sonar_degenerate_directions = 0;  // scan-pair motion directions left to the IMU (sonar.max_condition)
   long long sonar_weak_scans = 0;  // scans all of whose pairs left a direction weakly constrained
-  long long sonar_weak_stretches = 0;  // without a camera: such stretches longer than health.weak_geometry_s
+  long long sonar_weak_stretches = 0;  // without a camera: weak stretches reported (health.weak_geometry_s)
   TimeNs init_t_ns = -1;
 };
 
@@ -97,8 +98,8 @@ class System {
   int scans_without_update_ = 0;  // sonar health: applied-update drought, in scans
   bool sonar_lost_ = false;
   bool diverged_ = false;  // warned once
-  TimeNs weak_since_ns_ = -1;  // first scan of the current stretch of weak scans (-1: none)
-  bool weak_reported_ = false;  // that stretch was reported
+  std::deque<std::pair<TimeNs, bool>> weak_window_;  // scans of the last health.weak_geometry_s: weak?
+  bool weak_reported_ = false;  // the current weak stretch was reported
   Trajectory trajectory_;
   SystemCounts counts_;
   std::vector<std::string> warnings_;

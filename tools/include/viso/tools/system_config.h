@@ -37,21 +37,30 @@ struct RunParams {
 struct HealthParams {
   int sonar_lost_after_scans = 10;  // this many scans in a row without an applied update: sonar lost
   double max_speed_mps = 5.0;       // an estimated speed above this: the estimate has diverged
-  // Without a camera (SIO): a stretch this long in which every scan pair constrained some
-  // direction of the motion more than weak_condition times worse (sigma) than its best one (a
-  // wall or the floor alone in view) is reported. Along that direction the position follows the
+  // Without a camera (SIO): a stretch of weak_geometry_s in which at least weak_share of the
+  // scans were weak, i.e. even their best pair constrained some direction of the motion more
+  // than weak_condition times worse (sigma) than its best one (a wall or the floor alone in
+  // view), is reported. Along that direction the position follows the
   // IMU and can drift without the covariance showing it (a 60 x 20 deg sonar along one wall ran
   // at 2 m/s against a stated 3 cm/s). The scans' best pairs (40 s SIO, median / 90 %): in the
   // tank 12 / 36, along its walls 19 / 35, over the lake bottom 26 / 34, the 60 x 20 deg sonar
   // 32 / 46, a sonar tilted 35 deg down 129 / 244. 0: never.
-  double weak_geometry_s = 5.0;
+  // Chosen on 30 SIO runs (docs/measurements.md): the largest share over 8 s was at most 0.63
+  // in the 23 runs under 0.5 % of distance but one (a lake bottom seen through a 60 x 20 deg
+  // sonar, 0.28 %), and 0.68-1 in four of the seven that drifted by 0.6 % or more (60 x 20 deg
+  // 2.5 and 2.7 %, 128 x 32 beams 0.62 %, tilted 35 deg 4.1 %) and the diverged one; 0.56 and
+  // 0.63 in the other two (128 x 32 beams 4.3 %, 8 m range 1.1 %). A margin this thin is a
+  // caution, not a guarantee. 5 s in a row missed the 2.5 % run; 3 s warned on two good ones.
+  double weak_geometry_s = 8.0;
+  double weak_share = 0.65;
   double weak_condition = 30.0;
   template <class V>
   void visit(V& v) {
     v("sonar_lost_after_scans", sonar_lost_after_scans, "scans in a row without an applied sonar update before the sonar is declared lost");
     v("max_speed_mps", max_speed_mps, "an estimated speed above this means the estimate has diverged, m/s");
     v("weak_geometry_s", weak_geometry_s,
-      "without a camera: report a stretch this long in which the sonar left a direction of the motion weakly constrained, s (0: never)");
+      "without a camera: report a stretch this long in which the sonar mostly left a direction of the motion weakly constrained, s (0: never)");
+    v("weak_share", weak_share, "share of weak scans in that stretch");
     v("weak_condition", weak_condition, "a direction constrained this many times worse (sigma) than the best one is weak");
   }
 };
