@@ -487,8 +487,9 @@ struct DatasetWriter::Files {
 
 namespace {
 
-void open_csv(std::ofstream& o, const fs::path& p, const char* header) {
-  fs::create_directories(p.parent_path() / "data");
+// Opens the CSV index p (making its folder, and with_data the folder's data/ beside it).
+void open_csv(std::ofstream& o, const fs::path& p, const char* header, bool with_data) {
+  fs::create_directories(with_data ? p.parent_path() / "data" : p.parent_path());
   o.open(p);
   if (!o) throw InputError(p.string() + ": cannot write file");
   o << header << '\n';
@@ -501,12 +502,11 @@ void open_csv(std::ofstream& o, const fs::path& p, const char* header) {
 // data (or its sensor.yaml), so a sequence without a sensor has no empty folder for it.
 DatasetWriter::DatasetWriter(const std::string& seq_dir) : dir_(seq_dir), f_(std::make_unique<Files>()) {
   const fs::path mav = fs::path(seq_dir) / "mav0";
-  for (const char* d : {"imu0", "state_groundtruth_estimate0"}) fs::create_directories(mav / d);
-  f_->imu.open(mav / "imu0" / "data.csv");
-  if (!f_->imu) throw InputError((mav / "imu0" / "data.csv").string() + ": cannot write file");
-  f_->imu << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
-             "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
-  f_->imu << std::setprecision(17);
+  fs::create_directories(mav / "state_groundtruth_estimate0");
+  open_csv(f_->imu, mav / "imu0" / "data.csv",
+           "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+           "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]",
+           false);
 }
 
 DatasetWriter::~DatasetWriter() {
@@ -532,8 +532,8 @@ void DatasetWriter::add_stereo(TimeNs t_ns, const cv::Mat& left, const cv::Mat& 
   const std::string name = std::to_string(t_ns) + ".png";
   const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 1};
   if (!f_->cam0.is_open()) {
-    open_csv(f_->cam0, mav / "cam0" / "data.csv", "#timestamp [ns],filename");
-    open_csv(f_->cam1, mav / "cam1" / "data.csv", "#timestamp [ns],filename");
+    open_csv(f_->cam0, mav / "cam0" / "data.csv", "#timestamp [ns],filename", true);
+    open_csv(f_->cam1, mav / "cam1" / "data.csv", "#timestamp [ns],filename", true);
   }
   if (!cv::imwrite((mav / "cam0" / "data" / name).string(), left, params) ||
       !cv::imwrite((mav / "cam1" / "data" / name).string(), right, params))
@@ -545,7 +545,7 @@ void DatasetWriter::add_stereo(TimeNs t_ns, const cv::Mat& left, const cv::Mat& 
 void DatasetWriter::add_sonar(const SonarScan& scan) {
   const std::string name = std::to_string(scan.t_ns) + ".pcd";
   if (!f_->sonar.is_open())
-    open_csv(f_->sonar, fs::path(dir_) / "mav0" / "sonar0" / "data.csv", "#timestamp [ns],filename");
+    open_csv(f_->sonar, fs::path(dir_) / "mav0" / "sonar0" / "data.csv", "#timestamp [ns],filename", true);
   write_pcd((fs::path(dir_) / "mav0" / "sonar0" / "data" / name).string(), scan);
   f_->sonar << scan.t_ns << ',' << name << '\n';
 }

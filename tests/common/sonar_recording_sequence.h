@@ -5,7 +5,11 @@
 // into sonar0/ in place of PCD files.
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <variant>
+#include <vector>
 
+#include "test_sensors.h"
 #include "viso/core/dataset.h"
 
 namespace viso_test {
@@ -15,18 +19,8 @@ inline void write_sonar_recording_sequence(const std::filesystem::path& dir, con
   namespace fs = std::filesystem;
   {
     viso::DatasetWriter w(dir.string());
-    viso::SensorInfo imu;
-    imu.name = "imu0";
-    imu.sensor_type = "imu";
-    imu.rate_hz = 200;
-    imu.imu = viso::ImuNoise{};
-    w.write_sensor(imu);
-    viso::SensorInfo son;
-    son.name = "sonar0";
-    son.sensor_type = "sonar3d";
-    son.rate_hz = 5;
-    son.sonar = viso::SonarGeometry{};
-    w.write_sensor(son);
+    w.write_sensor(imu_sensor_info());
+    w.write_sensor(sonar_sensor_info());
     for (viso::TimeNs t = first_ping_ns - 100000000; t < last_ping_ns + 100000000; t += 5000000) {
       viso::ImuSample s;
       s.t_ns = t;
@@ -35,11 +29,28 @@ inline void write_sonar_recording_sequence(const std::filesystem::path& dir, con
     }
     w.close();
   }
-  fs::remove_all(dir / "mav0" / "cam0");
-  fs::remove_all(dir / "mav0" / "cam1");
-  fs::remove_all(dir / "mav0" / "sonar0" / "data");
-  fs::remove(dir / "mav0" / "sonar0" / "data.csv");
   fs::copy_file(recording, dir / "mav0" / "sonar0" / fs::path(recording).filename());
+}
+
+// What a reader returns from such a folder: the scans (time, point count), the IMU samples, and
+// whether the measurements came in time order.
+struct RecordingReadBack {
+  std::vector<std::pair<viso::TimeNs, std::size_t>> scans;
+  int imu = 0;
+  bool in_order = true;
+};
+
+inline RecordingReadBack read_back(viso::DatasetReader& reader) {
+  RecordingReadBack out;
+  viso::Measurement m;
+  viso::TimeNs last = 0;
+  while (reader.next(&m)) {
+    out.in_order = out.in_order && viso::timestamp_of(m) >= last;
+    last = viso::timestamp_of(m);
+    if (const auto* s = std::get_if<viso::SonarScan>(&m)) out.scans.emplace_back(s->t_ns, s->points_So_m.size());
+    else if (std::holds_alternative<viso::ImuSample>(m)) ++out.imu;
+  }
+  return out;
 }
 
 }  // namespace viso_test

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "../common/process_temp_dir.h"
+#include "../common/test_sensors.h"
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -217,9 +218,7 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
   fs::remove_all(root);
   {
     DatasetWriter w(root.string());
-    SensorInfo imu;
-    imu.name = "imu0", imu.sensor_type = "imu", imu.rate_hz = 200, imu.imu = ImuNoise{};
-    w.write_sensor(imu);
+    w.write_sensor(viso_test::imu_sensor_info());
     SensorInfo c0;
     c0.name = "cam0", c0.sensor_type = "camera", c0.rate_hz = 20, c0.camera = CameraIntrinsics{};
     SensorInfo c1 = c0;
@@ -227,9 +226,7 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
     c1.T_BS.p = Vec3(0.1, 0, 0);
     w.write_sensor(c0);
     w.write_sensor(c1);
-    SensorInfo so;
-    so.name = "sonar0", so.sensor_type = "sonar3d", so.rate_hz = 5, so.sonar = SonarGeometry{};
-    w.write_sensor(so);
+    w.write_sensor(viso_test::sonar_sensor_info());
     for (int i = 0; i < 20; ++i) {
       ImuSample s;
       s.t_ns = 1000 + i * 5000000LL;
@@ -310,12 +307,8 @@ TEST_CASE("a sequence without cameras: no camera folders written, an unused one 
   fs::remove_all(root);
   {
     DatasetWriter w(root.string());
-    SensorInfo imu;
-    imu.name = "imu0", imu.sensor_type = "imu", imu.rate_hz = 200, imu.imu = ImuNoise{};
-    w.write_sensor(imu);
-    SensorInfo so;
-    so.name = "sonar0", so.sensor_type = "sonar3d", so.rate_hz = 5, so.sonar = SonarGeometry{};
-    w.write_sensor(so);
+    w.write_sensor(viso_test::imu_sensor_info());
+    w.write_sensor(viso_test::sonar_sensor_info());
     for (int i = 0; i < 10; ++i) {
       ImuSample s;
       s.t_ns = 1000 + i * 5000000LL;

@@ -183,19 +183,13 @@ TEST_CASE("DatasetReader reads .sonar recordings in sonar0/ through load_sonar_r
   std::vector<std::string> warnings;
   DatasetReader reader(dir.string(), opt, [&](const std::string& m) { warnings.push_back(m); });
   REQUIRE(reader.has_sonar());
-  Measurement m;
-  int scans = 0, imu = 0;
-  while (reader.next(&m)) {
-    if (const auto* s = std::get_if<SonarScan>(&m)) {
-      CHECK(s->t_ns == rec.scans[scans].t_ns);
-      CHECK(s->points_So_m.size() == rec.scans[scans].points_So_m.size());
-      ++scans;
-    } else if (std::holds_alternative<ImuSample>(m)) {
-      ++imu;
-    }
+  const viso_test::RecordingReadBack got = viso_test::read_back(reader);
+  REQUIRE(got.scans.size() == 6);
+  for (std::size_t i = 0; i < got.scans.size(); ++i) {
+    CHECK(got.scans[i].first == rec.scans[i].t_ns);
+    CHECK(got.scans[i].second == rec.scans[i].points_So_m.size());
   }
-  CHECK(scans == 6);
-  CHECK(imu > 100);
+  CHECK(got.imu > 100);
   CHECK(warnings.empty());
   fs::remove_all(dir);
 }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <random>
 
+#include "../common/test_sensors.h"
 #include "../sonar/sonar_sim.h"
 #include "viso/tools/system.h"
 
@@ -14,16 +15,8 @@ namespace {
 
 RigCalibration imu_and_sonar() {
   RigCalibration rig;
-  rig.imu0.name = "imu0";
-  rig.imu0.sensor_type = "imu";
-  rig.imu0.rate_hz = 200.0;
-  rig.imu0.imu = ImuNoise{};
-  SensorInfo so;
-  so.name = "sonar0";
-  so.sensor_type = "sonar3d";
-  so.rate_hz = 5.0;
-  so.sonar = SonarGeometry{};
-  rig.sonar0 = so;
+  rig.imu0 = viso_test::imu_sensor_info();
+  rig.sonar0 = viso_test::sonar_sensor_info();
   return rig;
 }
 

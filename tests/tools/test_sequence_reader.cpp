@@ -34,22 +34,14 @@ TEST_CASE("a sequence with a native .sonar recording opens in the reader and in 
 
   SECTION("the reader returns the six scans in time order, with the IMU") {
     DatasetReader reader(dir.string(), sequence_reader_options(), [&](const std::string& w) { warnings.push_back(w); });
-    Measurement m;
-    int n_scans = 0, n_imu = 0;
-    TimeNs last = 0;
-    while (reader.next(&m)) {
-      CHECK(timestamp_of(m) >= last);
-      last = timestamp_of(m);
-      if (const auto* s = std::get_if<SonarScan>(&m)) {
-        CHECK(s->t_ns == scans[n_scans].t_ns);
-        CHECK(s->points_So_m.size() == scans[n_scans].points_So_m.size());
-        ++n_scans;
-      } else if (std::holds_alternative<ImuSample>(m)) {
-        ++n_imu;
-      }
+    const viso_test::RecordingReadBack got = viso_test::read_back(reader);
+    CHECK(got.in_order);
+    REQUIRE(got.scans.size() == 6);
+    for (std::size_t i = 0; i < got.scans.size(); ++i) {
+      CHECK(got.scans[i].first == scans[i].t_ns);
+      CHECK(got.scans[i].second == scans[i].points_So_m.size());
     }
-    CHECK(n_scans == 6);
-    CHECK(n_imu > 100);
+    CHECK(got.imu > 100);
     CHECK(warnings.empty());
   }
 
