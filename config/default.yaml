@@ -161,6 +161,7 @@ sonar:  # sonar front-end and updater (paper III-C)
   min_inliers: 15  # inliers needed from a keyframe
   max_condition: 10  # a scan pair tells nothing along motions it constrains this many times worse (sigma) than its best one (0: off)
   max_condition_sio: 20  # the same in SIO mode (no camera)
+  max_rate_hz: 10  # scans processed per second at most; the others are skipped (0: every scan)
 health:  # when the sonar is declared lost and the estimate diverged
   sonar_lost_after_scans: 10  # scans in a row without an applied sonar update before the sonar is declared lost
   max_speed_mps: 5  # an estimated speed above this means the estimate has diverged, m/s

@@ -40,6 +40,12 @@ double SonarUpdater::prior_sigma_m(const filter::Filter& f, const filter::CloneB
 
 filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& scan) {
   step_ = SonarUpdateStep();
+  if (p_.max_rate_hz > 0.0 && last_processed_ns_ >= 0 && scan.t_ns >= last_processed_ns_ &&
+      static_cast<double>(scan.t_ns - last_processed_ns_) < 0.9e9 / p_.max_rate_hz) {
+    step_.skipped = true;
+    return {};
+  }
+  last_processed_ns_ = scan.t_ns;
   ++stats_.measurements;
   double t0 = thread_cpu_ms();
   const SonarScan clean = preprocess_scan(scan, p_.preprocess);

@@ -177,6 +177,70 @@ TEST_CASE("SIO: sonar updates bound the IMU drift on a simulated tank run", "[so
   CHECK((u1->T_ISo().p - sim_T_ISo().p).norm() < 0.03);
 }
 
+TEST_CASE("sonar updater: max_rate_hz skips the scans that come sooner than its interval", "[sonar][updater]") {
+  // A 20 Hz sonar (the Sonar 3D-15's 40 x 40 deg mode) with jittered stamps, capped at 10 and 5
+  // scans per second: every second and every fourth scan is processed, the others leave the
+  // filter untouched (no clone, same covariance).
+  const Truth tr;
+  const Scene sc = tank_scene();
+  const Vec3 g_W(0, 0, -9.81);
+  ImuNoise noise;
+  const double rate = 200.0, T = 3.0;
+  auto run = [&](double max_rate_hz, std::vector<bool>* skipped) {
+    filter::FilterParams fp;
+    fp.zupt.enabled = false;
+    filter::Filter f(fp, noise);
+    SonarUpdaterParams up = SonarUpdaterParams{}.without_camera();
+    up.max_rate_hz = max_rate_hz;
+    SonarUpdater upd(sim_T_ISo(), up);
+    filter::ImuState x;
+    x.R_WI = tr.T_WI(0).R;
+    x.p_IinW = tr.T_WI(0).p;
+    x.v_IinW = tr.v_W(0);
+    Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Identity() * 1e-6;
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<int> jitter_ms(-3, 3);
+    const int n = static_cast<int>(T * rate);
+    for (int k = 0; k <= n; ++k) {
+      const double t = k / rate;
+      const TimeNs t_ns = static_cast<TimeNs>(std::llround(t * 1e9));
+      const Pose Twi = tr.T_WI(t);
+      ImuSample s;
+      s.t_ns = t_ns;
+      s.gyro_radps = tr.w_I();
+      s.accel_mps2 = Twi.R.transpose() * (tr.a_W(t) - g_W);
+      f.feed_imu(s);
+      if (k == 0) {
+        f.initialize(t_ns, x, P);
+        upd.attach(f);
+      }
+      if (k > 0 && k % 10 == 0) {  // 20 Hz
+        SonarScan scan = simulate_scan(sc, Twi * sim_T_ISo(), &rng, 0.01);
+        scan.t_ns = t_ns - 20'000'000 + jitter_ms(rng) * 1'000'000;  // the ping, 20 ms before
+        const std::size_t clones = f.clones(SonarUpdater::kGroup).size();
+        const Eigen::MatrixXd P_before = f.state().covariance();
+        upd.process(f, scan);
+        skipped->push_back(upd.last_step().skipped);
+        if (upd.last_step().skipped) {
+          CHECK(f.clones(SonarUpdater::kGroup).size() == clones);
+          CHECK(f.state().covariance() == P_before);
+        }
+      }
+    }
+    return upd.stats();
+  };
+  for (const double max_rate_hz : {0.0, 10.0, 5.0}) {
+    std::vector<bool> skipped;
+    const filter::UpdaterStats st = run(max_rate_hz, &skipped);
+    const int every = max_rate_hz > 0 ? static_cast<int>(20.0 / max_rate_hz) : 1;
+    INFO("max_rate_hz " << max_rate_hz << ": " << st.measurements << " processed, " << st.updates << " updates");
+    REQUIRE(skipped.size() == 60);
+    for (std::size_t i = 0; i < skipped.size(); ++i) CHECK(skipped[i] == (i % every != 0));
+    CHECK(st.measurements == static_cast<long long>(60 / every));
+    CHECK(st.updates >= st.measurements - 2);  // the processed scans update (the first has no keyframe)
+  }
+}
+
 #include "sio_sim.h"
 #include "viso/filter/chi2.h"
 

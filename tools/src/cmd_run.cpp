@@ -31,6 +31,9 @@ void print_summary(const RunResult& r, const std::string& out) {
   if (r.accuracy && r.accuracy->paired.alignment != eval::Alignment::kSE3 && r.path_length_m > 0)
     std::printf("  accuracy (se3 aligned): translation RMSE %.4f m (%.3f %%), rotation RMSE %.3f deg\n",
                 r.trans_rmse_se3_m, 100.0 * r.trans_rmse_se3_m / r.path_length_m, r.rot_rmse_se3_deg);
+  if (r.sonar_skipped > 0)
+    std::printf("  sonar: %lld of %lld scans left out of the sonar update by its %.0f Hz cap (sonar.max_rate_hz)\n",
+                r.sonar_skipped, r.sonar_scans, r.sonar_max_rate_hz);
   if (r.map_metrics)
     std::printf("  map: accuracy mean %.3f m, median %.3f m, completeness %.1f %%, colour error %.1f\n",
                 r.map_metrics->accuracy_mean_m, r.map_metrics->accuracy_median_m, 100 * r.map_metrics->completeness,

@@ -78,7 +78,8 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
                  {"sonar_correspondences_gated", c.sonar_gated},
                  {"sonar_degenerate_directions", c.sonar_degenerate_directions},
                  {"sonar_weak_scans", c.sonar_weak_scans},
-                 {"sonar_weak_stretches", c.sonar_weak_stretches}};
+                 {"sonar_weak_stretches", c.sonar_weak_stretches},
+                 {"sonar_scans_skipped", c.sonar_skipped}};
   if (r.accuracy) {
     j["accuracy"] = eval::to_json(*r.accuracy);
     j["accuracy"]["path_length_m"] = r.path_length_m;
@@ -236,6 +237,9 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   const fs::path out(opt.out_dir);
   const Trajectory& traj = sys.trajectory();
   r.poses = static_cast<long long>(traj.size());
+  r.sonar_scans = sys.counts().scans - sys.counts().scans_before_init;
+  r.sonar_skipped = sys.counts().sonar_skipped;
+  r.sonar_max_rate_hz = opt.config.sonar.max_rate_hz;
   write_tum((out / "trajectory.txt").string(), plain(traj));
   write_tum((out / "trajectory_cov.txt").string(), traj);
   write_tum((out / "trajectory_imu.txt").string(), imu_traj);

@@ -139,21 +139,16 @@ void System::on_scan(const SonarScan& s) {
       ScopedTimer t(&sonar_ms_);
       sonar_->process(filter_, s);
     }
-    const auto& st = sonar_->last_step();
-    sonar_features_ms_.add_ms(st.features_ms);
-    sonar_association_ms_.add_ms(st.association_ms);
-    sonar_update_ms_.add_ms(st.update_ms);
-    counts_.sonar_updates += st.result.applied ? 1 : 0;
-    counts_.sonar_gated += st.gated_out;
-    counts_.sonar_degenerate_directions += st.degenerate_directions;
-    counts_.sonar_inliers += st.inliers;
-    counts_.sonar_features += st.features;
-    watch_sonar(s.t_ns, st);
+    if (sonar_->last_step().skipped)
+      ++counts_.sonar_skipped;
+    else
+      note_sonar_step(s.t_ns, sonar_->last_step());
   } else if (!filter_.propagate_to(s.t_ns)) {
     return;
   }
-  // A scan that made no clone (too few features) left the state at the last update: bring it to
-  // the ping, so that the pose recorded under the ping's stamp is the pose at the ping.
+  // A scan that made no clone (too few features, or skipped by sonar.max_rate_hz) left the state
+  // at the last update: bring it to the ping, so that the pose recorded under the ping's stamp is
+  // the pose at the ping.
   if (sonar_ && filter_.propagate_to(s.t_ns)) record_pose(s.t_ns);
   if (mapper_) {
     ScopedTimer t(&map_ms_);
@@ -161,6 +156,18 @@ void System::on_scan(const SonarScan& s) {
     const Pose T_WSo = filter_.state().imu().value.T_WI() * T_ISo;
     mapper_->add_scan(s, T_WSo);
   }
+}
+
+void System::note_sonar_step(TimeNs t_ns, const sonar::SonarUpdateStep& st) {
+  sonar_features_ms_.add_ms(st.features_ms);
+  sonar_association_ms_.add_ms(st.association_ms);
+  sonar_update_ms_.add_ms(st.update_ms);
+  counts_.sonar_updates += st.result.applied ? 1 : 0;
+  counts_.sonar_gated += st.gated_out;
+  counts_.sonar_degenerate_directions += st.degenerate_directions;
+  counts_.sonar_inliers += st.inliers;
+  counts_.sonar_features += st.features;
+  watch_sonar(t_ns, st);
 }
 
 void System::watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st) {

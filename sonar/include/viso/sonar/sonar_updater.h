@@ -126,6 +126,16 @@ struct SonarUpdaterParams {
   // projection), and SIO tank_normal 0.076 -> 0.064 %, the wall survey 0.72 -> 0.49 %.
   double max_condition = 10.0;
   double max_condition_sio = 20.0;  // the same in SIO mode (no camera)
+  // Scans processed per second at most (0: every scan). A scan that comes sooner than 0.9 /
+  // max_rate_hz after the last processed one is skipped by process() (SonarUpdateStep::skipped;
+  // the map still takes it). The Sonar 3D-15's 40 x 40 deg mode pings at 20 Hz, and a scan costs
+  // about 3 ms (features, association, update): 60 ms per second of data, VISO at 8.5x real time
+  // on one core. Capped at 10 Hz it runs at 11.7x, with the same accuracy (60 s, 40 x 40 deg at
+  // 20 Hz; all scans -> 10 Hz, % of distance: VISO tank_normal 0.030 -> 0.032, tank_dark seeds
+  // 1 / 2 0.157 / 0.125 -> 0.189 / 0.112; SIO with the 90 x 40 deg field of view at 20 Hz seeds
+  // 1 / 2 0.126 / 0.109 -> 0.084 / 0.142). At 5 Hz SIO lost accuracy (0.223 / 0.185). The
+  // 90 x 40 deg mode's 5 Hz is never capped.
+  double max_rate_hz = 10.0;
   // The parameters of an updater that runs without a camera (SIO).
   SonarUpdaterParams without_camera() const {
     SonarUpdaterParams p = *this;
@@ -158,6 +168,7 @@ struct SonarUpdaterParams {
     v("max_condition", max_condition,
       "a scan pair tells nothing along motions it constrains this many times worse (sigma) than its best one (0: off)");
     v("max_condition_sio", max_condition_sio, "the same in SIO mode (no camera)");
+    v("max_rate_hz", max_rate_hz, "scans processed per second at most; the others are skipped (0: every scan)");
   }
 };
 
@@ -168,6 +179,7 @@ struct SonarUpdateStep {
   int degenerate_directions = 0;  // directions projected out of its pairs (max_condition)
   double min_pair_condition = std::numeric_limits<double>::quiet_NaN();  // SonarSystemStats'
   bool new_keyframe = false;
+  bool skipped = false;  // within the rate limit of the last processed scan (max_rate_hz)
   filter::UpdateResult result;
 };
 
@@ -197,6 +209,7 @@ class SonarUpdater : public filter::UpdaterFor<SonarScan> {
   filter::PoseBlock* ext_ = nullptr;
   SonarKeyframes keyframes_;
   SonarUpdateStep step_;
+  TimeNs last_processed_ns_ = -1;  // the last scan not skipped by max_rate_hz
 };
 
 }  // namespace viso::sonar

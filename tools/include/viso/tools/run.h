@@ -46,6 +46,8 @@ struct RunResult {
   std::vector<std::string> plots;
   std::string init_status;
   long long poses = 0;
+  long long sonar_scans = 0, sonar_skipped = 0;  // scans after initialisation; left out by sonar.max_rate_hz
+  double sonar_max_rate_hz = 0.0;
 };
 
 // progress(fraction, text) is called now and then. Throws InputError for a bad sequence.

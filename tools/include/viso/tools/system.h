@@ -36,6 +36,7 @@ struct SystemCounts {
   long long sonar_degenerate_directions = 0;  // scan-pair motion directions left to the IMU (sonar.max_condition)
   long long sonar_weak_scans = 0;  // scans all of whose pairs left a direction weakly constrained
   long long sonar_weak_stretches = 0;  // without a camera: weak stretches reported (health.weak_geometry_s)
+  long long sonar_skipped = 0;  // scans left out of the sonar update by sonar.max_rate_hz
   TimeNs init_t_ns = -1;
 };
 
@@ -81,6 +82,7 @@ class System {
   void on_scan(const SonarScan& s);
   void record_pose(TimeNs t_ns);
   void note_image_motion();
+  void note_sonar_step(TimeNs t_ns, const sonar::SonarUpdateStep& st);  // timings, counts, health
   void watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st);
   void start_sonar_from_calibration();
   void warn(const std::string& w) { warnings_.push_back(w); }
