@@ -130,11 +130,12 @@ struct SonarUpdaterParams {
   // max_rate_hz after the last processed one is skipped by process() (SonarUpdateStep::skipped;
   // the map still takes it). The Sonar 3D-15's 40 x 40 deg mode pings at 20 Hz, and a scan costs
   // about 3 ms (features, association, update): 60 ms per second of data, VISO at 8.5x real time
-  // on one core. Capped at 10 Hz it runs at 11.7x, with the same accuracy (60 s, 40 x 40 deg at
-  // 20 Hz; all scans -> 10 Hz, % of distance: VISO tank_normal 0.030 -> 0.032, tank_dark seeds
-  // 1 / 2 0.157 / 0.125 -> 0.189 / 0.112; SIO with the 90 x 40 deg field of view at 20 Hz seeds
-  // 1 / 2 0.126 / 0.109 -> 0.084 / 0.142). At 5 Hz SIO lost accuracy (0.223 / 0.185). The
-  // 90 x 40 deg mode's 5 Hz is never capped.
+  // on one core. Capped at 10 Hz it runs at 11.7x, at about the same accuracy (60 s, 40 x 40 deg
+  // at 20 Hz, seed 1 unless said; all scans -> 10 Hz, % of distance, position-yaw aligned: VISO
+  // tank_normal 0.062 -> 0.051, tank_dark 0.204 -> 0.269, tank_dark seed 2 0.150 -> 0.145,
+  // tank_blackout 0.069 -> 0.076, VIO there 0.043, 0.313, 0.307, 0.177; SIO with the 90 x 40 deg
+  // field of view at 20 Hz, seeds 1 / 2, 0.126 / 0.109 -> 0.084 / 0.142). A 5 Hz cap cost SIO
+  // accuracy (0.223 / 0.185). The 90 x 40 deg mode's 5 Hz is never capped; 0 processes every scan.
   double max_rate_hz = 10.0;
   // The parameters of an updater that runs without a camera (SIO).
   SonarUpdaterParams without_camera() const {
