@@ -79,7 +79,7 @@ msckf:  # MSCKF visual updater
   max_clones: 11  # camera clones in the sliding window
   min_track_length: 3  # clones a feature needs for an update
   sigma_px: 1  # feature measurement noise, px
-  chi2_probability: 0.95  # per-feature chi-square gate probability
+  chi2_probability: 0.99  # per-feature chi-square gate probability
   chi2_multiplier: 1  # gate scale
   max_features_per_update: 60  # most features per update
   calibrate_extrinsics: true  # estimate T_IC0, T_IC1 online

@@ -59,7 +59,7 @@ TEST_CASE("simulated VIO run survives wrong matches through the gates", "[filter
   INFO("gated " << r.stats.gated_out << " of " << r.stats.measurements << ", failed " << r.stats.failed
                 << ", mean NEES p " << mean_nees << ", worst err/sigma " << worst);
   // A track with an outlier is either refused by triangulation or by the chi2 gate.
-  // About 1 - 0.98^len ~ 15% of tracks carry a wrong match (plus the 5% the 95% gate refuses).
+  // About 1 - 0.98^len ~ 15% of tracks carry a wrong match (plus the 1% the 99% gate refuses).
   CHECK(r.stats.gated_out + r.stats.failed > 0.08 * r.stats.measurements);
   CHECK(mean_nees < 9.0);
   CHECK(worst < 5.0);

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   const bool use_sim_sensor = argc > 14 && std::atoi(argv[14]) != 0;
   if (argc > 15) sim_sensor.beam_spread_rad = std::atof(argv[15]) * M_PI / 180.0;
   if (argc > 16) up.pair_sigma_rad = std::atof(argv[16]);
+  if (argc > 17) up.chi2_probability = std::atof(argv[17]);  // per-correspondence gate
   const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed, planes_only, use_sim_sensor ? &sim_sensor : nullptr);
   std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels, %s sonar, beam spread %.2f deg): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
               up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_sio_m, up.max_correspondences,
