@@ -21,8 +21,14 @@ int main(int argc, char** argv) {
   if (argc > 3) fp.use_fej = std::atoi(argv[3]) != 0;
   vision::MsckfParams mp;
   if (argc > 4) mp.chi2_probability = std::atof(argv[4]);
+  if (argc > 10) mp.sigma_extrinsic_rot_rad = std::atof(argv[10]);  // prior of the online extrinsic (and its draw)
+  if (argc > 11) mp.sigma_extrinsic_pos_m = std::atof(argv[11]);
   const int seed0 = argc > 6 ? std::atoi(argv[6]) : 100;  // seeds seed0 .. seed0 + runs - 1
-  if (argc > 5) mp.calibrate_extrinsics = mp.calibrate_time_offset = std::atoi(argv[5]) != 0;
+  if (argc > 5) {  // online calibration: 0 off, 1 extrinsics and time offset, 2 extrinsics only, 3 time offset only
+    const int c = std::atoi(argv[5]);
+    mp.calibrate_extrinsics = c == 1 || c == 2;
+    mp.calibrate_time_offset = c == 1 || c == 3;
+  }
   std::vector<test::VioRunResult> res;
   std::vector<double> times, cpu;
   for (int s = 0; s < runs; ++s) {
