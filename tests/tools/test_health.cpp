@@ -20,6 +20,13 @@ RigCalibration imu_and_sonar() {
   return rig;
 }
 
+// The warnings in one line, for INFO.
+std::string joined(const std::vector<std::string>& w) {
+  std::string all;
+  for (const auto& x : w) all += x + "; ";
+  return all;
+}
+
 int count_with(const std::vector<std::string>& w, const std::string& s) {
   return static_cast<int>(std::count_if(w.begin(), w.end(), [&](const std::string& x) { return x.find(s) != std::string::npos; }));
 }
@@ -51,9 +58,7 @@ TEST_CASE("health: scans that never update are 'sonar lost', a runaway speed is 
   REQUIRE(sys.initialized());
   const auto& w = sys.warnings();
   INFO(w.size() << " warnings");
-  std::string all;
-  for (const auto& x : w) all += x + "; ";
-  INFO(all);
+  INFO(joined(w));
   // Initialised at 1 s; scans at 1.1, 1.3, ...: the tenth without an update is at 2.9 s.
   CHECK(count_with(w, "sonar lost (10 scans without an update") == 1);
   CHECK(count_with(w, "t = 12.900 s: sonar lost") == 1);
@@ -110,17 +115,13 @@ TEST_CASE("health: without a camera, one wall and the floor alone in view for 8 
   corridor.planes.push_back({Vec3(0, -1, 0), -6.0});  // wall y = 6
   SystemCounts c;
   std::vector<std::string> w = sio_warnings(corridor, 12.0, &c);
-  std::string all;
-  for (const auto& x : w) all += x + "; ";
-  INFO(all);
+  INFO(joined(w));
   CHECK(count_with(w, "weakly constrained") == 1);
   CHECK(c.sonar_weak_stretches == 1);
   CHECK(c.sonar_weak_scans > 25);
   // The simulated tank (walls ahead and to both sides, pillars and boulders): nothing to report.
   w = sio_warnings(sonar::testing::tank_scene(), 12.0, &c);
-  all.clear();
-  for (const auto& x : w) all += x + "; ";
-  INFO(all);
+  INFO(joined(w));
   CHECK(count_with(w, "weakly constrained") == 0);
   CHECK(c.sonar_weak_stretches == 0);
   CHECK(c.sonar_weak_scans < 5);
