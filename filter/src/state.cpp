@@ -173,6 +173,9 @@ UpdateResult State::update(const LinearSystem& ls, double chi2_limit, bool josep
   llt.matrixL().solveInPlace(Lr);
   const Eigen::VectorXd dx = W.transpose() * Lr;
   if (!dx.allFinite()) return res;
+  const int i0 = imu_->offset();
+  res.dx_imu = dx.segment<15>(i0);
+  res.dP_imu.noalias() = W.middleCols<15>(i0).transpose() * W.middleCols<15>(i0);
   if (joseph) {
     const Eigen::MatrixXd K = W.transpose() * llt.matrixL().solve(Eigen::MatrixXd::Identity(ls.rows(), ls.rows()));
     Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(dim(), dim());

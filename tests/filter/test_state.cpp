@@ -79,6 +79,11 @@ TEST_CASE("augment, marginalise and update keep the joint Gaussian exact", "[fil
   CHECK(res.chi2 == Approx(chi2));
   CHECK((st.covariance() - P_exp).norm() < 1e-10);
   CHECK((c->value.p - p_before - dx.segment<3>(19)).norm() < 1e-12);
+  // The IMU block's share of the update, for the health checks: its correction and the
+  // covariance the update took from it.
+  CHECK((res.dx_imu - dx.head<15>()).norm() < 1e-12);
+  CHECK((res.dP_imu - (P - P_exp).topLeftCorner<15, 15>()).norm() < 1e-10);
+  CHECK(res.dP_imu.norm() > 1e-3);
   st.check("update");
 
   // Joseph form gives the same covariance.
@@ -91,9 +96,12 @@ TEST_CASE("augment, marginalise and update keep the joint Gaussian exact", "[fil
   State st3(ImuState(), P0);
   LinearSystem ls3 = ls2;
   ls3.blocks = {&st3.imu()};
-  st2.update(ls2, 0.0, false);
-  st3.update(ls3, 0.0, true);
+  const Eigen::MatrixXd P2 = st2.covariance();
+  const UpdateResult r2 = st2.update(ls2, 0.0, false);
+  const UpdateResult r3 = st3.update(ls3, 0.0, true);
   CHECK((st2.covariance() - st3.covariance()).norm() < 1e-10);
+  CHECK((r3.dP_imu - (P2 - st3.covariance())).norm() < 1e-10);
+  CHECK((r2.dx_imu - r3.dx_imu).norm() < 1e-12);
 
   // Gating refuses an inconsistent residual and leaves the state untouched.
   LinearSystem big = ls2;

@@ -71,9 +71,10 @@ TEST_CASE("health: scans that never update are 'sonar lost', a runaway speed is 
 namespace {
 
 // SIO on a simulated scene (tests/sonar/sonar_sim.h, pencil beam with 1 cm range noise): still for
-// 2 s, then a smooth start to 0.25 m/s along +x, heading +x, for `seconds` in all; noise-free IMU.
-std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double seconds, SystemCounts* counts) {
-  SystemConfig cfg;
+// 2 s, then a smooth start to 0.25 m/s along +x, heading +x, for `seconds` in all; noise-free IMU,
+// except that from 6 s on its accelerometer reads accel_bias_mps2 more.
+std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double seconds, SystemCounts* counts,
+                                      SystemConfig cfg = {}, const Vec3& accel_bias_mps2 = Vec3::Zero()) {
   cfg.run.mode = "sio";
   cfg.run.build_map = false;
   RigCalibration rig = imu_and_sonar();
@@ -89,7 +90,7 @@ std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double
     ImuSample s;
     s.t_ns = t0 + sec_to_ns(t);
     s.gyro_radps.setZero();
-    s.accel_mps2 = Vec3(a, 0.0, 0.0) - g_W;
+    s.accel_mps2 = Vec3(a, 0.0, 0.0) - g_W + (t >= 6.0 ? accel_bias_mps2 : Vec3::Zero());
     sys.feed(Measurement{s});
     if (k % 40 == 20) {
       SonarScan scan = sonar::testing::simulate_scan(scene, Pose(Mat3::Identity(), Vec3(x, 0, 0)) * sonar::testing::sim_T_ISo(), &rng, 0.01);
@@ -125,4 +126,28 @@ TEST_CASE("health: without a camera, one wall and the floor alone in view for 8 
   CHECK(count_with(w, "weakly constrained") == 0);
   CHECK(c.sonar_weak_stretches == 0);
   CHECK(c.sonar_weak_scans < 5);
+}
+
+TEST_CASE("health: without a camera, sonar corrections that keep one sign for 5 s are reported", "[tools][health]") {
+  // From 6 s on the accelerometer reads 0.2 m/s^2 more across the motion (+y), and the filter is
+  // told its bias cannot change: a prior of 1e-4 m/s^2 and no random walk. The IMU then predicts
+  // the vehicle sliding sideways at an ever faster rate, and every scan pulls the position back the
+  // same way (-y): each correction is within its own covariance, but 25 of them in a row are not.
+  SystemConfig cfg;
+  cfg.filter.init.sigma_accel_bias = 1e-4;
+  cfg.filter.imu_bias_walk_scale = 0.0;
+  SystemCounts c;
+  std::vector<std::string> w = sio_warnings(sonar::testing::tank_scene(), 14.0, &c, cfg, Vec3(0.0, 0.2, 0.0));
+  INFO(joined(w));
+  CHECK(count_with(w, "one way") == 1);
+  CHECK(c.sonar_bias_stretches == 1);
+  CHECK(c.sonar_bias_chi2_max > cfg.health.bias_chi2);
+  // The same filter on the IMU it expects: the corrections are white, and their summed chi-square
+  // (3 degrees of freedom, a full 5 s window about every scan) stays far below the limit.
+  w = sio_warnings(sonar::testing::tank_scene(), 14.0, &c, cfg);
+  INFO(joined(w));
+  CHECK(count_with(w, "one way") == 0);
+  CHECK(c.sonar_bias_stretches == 0);
+  CHECK(c.sonar_bias_chi2_max > 0.0);
+  CHECK(c.sonar_bias_chi2_max < 0.5 * cfg.health.bias_chi2);
 }

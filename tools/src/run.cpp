@@ -79,7 +79,9 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
                  {"sonar_degenerate_directions", c.sonar_degenerate_directions},
                  {"sonar_weak_scans", c.sonar_weak_scans},
                  {"sonar_weak_stretches", c.sonar_weak_stretches},
-                 {"sonar_scans_skipped", c.sonar_skipped}};
+                 {"sonar_scans_skipped", c.sonar_skipped},
+                 {"sonar_bias_chi2_max", c.sonar_bias_chi2_max},
+                 {"sonar_bias_stretches", c.sonar_bias_stretches}};
   if (r.accuracy) {
     j["accuracy"] = eval::to_json(*r.accuracy);
     j["accuracy"]["path_length_m"] = r.path_length_m;

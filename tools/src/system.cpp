@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Cholesky>
+
 #include "viso/core/csv.h"
 
 namespace viso {
@@ -199,6 +201,7 @@ void System::watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st) {
       warn(buf);
     }
   }
+  if (!visual_) watch_sonar_bias(t_ns, st.result);
   if (st.result.applied) {
     scans_without_update_ = 0;
     if (sonar_lost_) {
@@ -214,6 +217,41 @@ void System::watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st) {
                 "t = %.3f s: sonar lost (%d scans without an update; last scan: %d features, %d inliers, %d gated out)",
                 ns_to_sec(t_ns), scans_without_update_, st.features, st.inliers, st.gated_out);
   warn(buf);
+}
+
+void System::watch_sonar_bias(TimeNs t_ns, const filter::UpdateResult& r) {
+  const double window_s = config_.health.bias_window_s;
+  if (!(window_s > 0.0)) return;
+  if (r.applied) bias_window_.push_back({t_ns, r.dx_imu.segment<3>(3), r.dP_imu.block<3, 3>(3, 3)});
+  while (!bias_window_.empty() && ns_to_sec(t_ns - bias_window_.front().t_ns) > window_s) bias_window_.pop_front();
+  if (bias_window_.size() < 2 || ns_to_sec(t_ns - bias_window_.front().t_ns) < 0.9 * window_s) return;
+  Vec3 s_m = Vec3::Zero();
+  Mat3 C_m2 = Mat3::Zero();
+  for (const Correction& c : bias_window_) {
+    s_m += c.dp_W_m;
+    C_m2 += c.dP_m2;
+  }
+  // T = s^T C^-1 s by a Cholesky factor; a C that is not positive definite tells nothing.
+  const Eigen::LLT<Mat3> llt(0.5 * (C_m2 + C_m2.transpose()));
+  if (llt.info() != Eigen::Success) return;
+  const double T = s_m.dot(llt.solve(s_m));
+  if (!std::isfinite(T)) return;
+  counts_.sonar_bias_chi2_max = std::max(counts_.sonar_bias_chi2_max, T);
+  const double limit = config_.health.bias_chi2;
+  if (!(limit > 0.0)) return;
+  if (T < 0.5 * limit) {
+    bias_reported_ = false;
+  } else if (T > limit && !bias_reported_) {
+    bias_reported_ = true;
+    ++counts_.sonar_bias_stretches;
+    char buf[320];
+    std::snprintf(buf, sizeof(buf),
+                  "t = %.3f s: over the last %.1f s the sonar corrected the position by (%.3f, %.3f, %.3f) m, one way, "
+                  "chi-square %.0f against their covariance (limit %.0f): the covariance is too small and the position "
+                  "is drifting",
+                  ns_to_sec(t_ns), window_s, s_m.x(), s_m.y(), s_m.z(), T, limit);
+    warn(buf);
+  }
 }
 
 void System::start_sonar_from_calibration() {

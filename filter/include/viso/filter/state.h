@@ -21,6 +21,11 @@ struct UpdateResult {
   int rows = 0;             // measurement rows used
   double chi2 = 0.0;        // r^T S^-1 r
   double chi2_limit = 0.0;  // threshold it was compared with (0 when not gated)
+  // When applied: the correction of the IMU block (error_state.h rule 4) and the covariance it
+  // took away, K S K^T restricted to that block. In a consistent filter the corrections of
+  // successive updates are independent, each N(0, dP_imu): System's health checks test that.
+  Eigen::Matrix<double, 15, 1> dx_imu = Eigen::Matrix<double, 15, 1>::Zero();
+  Eigen::Matrix<double, 15, 15> dP_imu = Eigen::Matrix<double, 15, 15>::Zero();
 };
 
 class State {

@@ -37,6 +37,10 @@ struct SystemCounts {
   long long sonar_weak_scans = 0;  // scans all of whose pairs left a direction weakly constrained
   long long sonar_weak_stretches = 0;  // without a camera: weak stretches reported (health.weak_geometry_s)
   long long sonar_skipped = 0;  // scans left out of the sonar update by sonar.max_rate_hz
+  // Without a camera: the largest bias statistic of a full window (health.bias_window_s), and
+  // the stretches reported (health.bias_chi2).
+  double sonar_bias_chi2_max = 0.0;
+  long long sonar_bias_stretches = 0;
   TimeNs init_t_ns = -1;
 };
 
@@ -84,6 +88,7 @@ class System {
   void note_image_motion();
   void note_sonar_step(TimeNs t_ns, const sonar::SonarUpdateStep& st);  // timings, counts, health
   void watch_sonar(TimeNs t_ns, const sonar::SonarUpdateStep& st);
+  void watch_sonar_bias(TimeNs t_ns, const filter::UpdateResult& r);
   void start_sonar_from_calibration();
   void warn(const std::string& w) { warnings_.push_back(w); }
 
@@ -102,6 +107,13 @@ class System {
   bool diverged_ = false;  // warned once
   std::deque<std::pair<TimeNs, bool>> weak_window_;  // scans of the last health.weak_geometry_s: weak?
   bool weak_reported_ = false;  // the current weak stretch was reported
+  struct Correction {
+    TimeNs t_ns;
+    Vec3 dp_W_m;   // the update's correction of the IMU position
+    Mat3 dP_m2;    // the position covariance it took away
+  };
+  std::deque<Correction> bias_window_;  // applied sonar updates of the last health.bias_window_s
+  bool bias_reported_ = false;  // the current biased stretch was reported
   Trajectory trajectory_;
   SystemCounts counts_;
   std::vector<std::string> warnings_;

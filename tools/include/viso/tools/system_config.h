@@ -54,6 +54,14 @@ struct HealthParams {
   double weak_geometry_s = 8.0;
   double weak_share = 0.65;
   double weak_condition = 30.0;
+  // Without a camera (SIO): the sonar updates' corrections of the IMU position over the last
+  // bias_window_s, summed, against the covariance they took away, summed: in a consistent filter
+  // successive corrections are independent (white innovations), so T = s^T C^-1 s is chi-square
+  // with 3 degrees of freedom. A filter sliding along a direction it believes it knows gets
+  // corrections of one sign, scan after scan, each small against its own sigma but not their sum.
+  // T above bias_chi2 is reported, once per stretch. 0: never.
+  double bias_window_s = 5.0;
+  double bias_chi2 = 30.0;
   template <class V>
   void visit(V& v) {
     v("sonar_lost_after_scans", sonar_lost_after_scans, "scans in a row without an applied sonar update before the sonar is declared lost");
@@ -62,6 +70,9 @@ struct HealthParams {
       "without a camera: report a stretch this long in which the sonar mostly left a direction of the motion weakly constrained, s (0: never)");
     v("weak_share", weak_share, "share of weak scans in that stretch");
     v("weak_condition", weak_condition, "a direction constrained this many times worse (sigma) than the best one is weak");
+    v("bias_window_s", bias_window_s, "without a camera: window of the sonar corrections' bias test, s");
+    v("bias_chi2", bias_chi2,
+      "report when the summed position corrections of that window exceed this chi-square (3 dof) against their summed covariance (0: never)");
   }
 };
 
