@@ -191,6 +191,7 @@ map:  # photometric dense map
     clamp_max: 0.97  # upper occupancy clamp
     carve_free_space: true  # carve free space along beams
     max_carve_rays: 2000  # carved rays per scan (bounds the cost)
+    max_carve_rays_per_s: 10000  # carved rays per second of sonar time: a scan carves at most this times the time since the last one (0: no bound)
     max_carve_range_m: 15  # carved length of a ray before its hit, m
     prune_every_scans: 25  # scans between octree prunes
     min_occupied_neighbours: 1  # occupied voxels with fewer occupied neighbours (of 26) are left out of the voxel list as outliers; 0: keep all

@@ -48,7 +48,9 @@ ColourOctree::ColourOctree(const OctreeParams& params) : params_(params) {
   tree_->setClampingThresMax(params.clamp_max);
 }
 
-InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const Eigen::Vector3d& p_SoinW) {
+InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const Eigen::Vector3d& p_SoinW,
+                                 int max_rays) {
+  max_rays = max_rays < 0 ? params_.max_carve_rays : std::min(max_rays, params_.max_carve_rays);
   InsertStats st;
   voxel_cache_valid_ = false;
   hit_keys_.clear();
@@ -84,8 +86,8 @@ InsertStats ColourOctree::insert(const std::vector<ColouredPoint>& points, const
   st.hit_voxels = static_cast<int>(hit_list_.size());
 
   // Free space along the beams, one ray per distinct hit voxel, subsampled to bound the cost.
-  if (params_.carve_free_space && !hit_list_.empty() && params_.max_carve_rays > 0) {
-    const size_t stride = (hit_list_.size() + params_.max_carve_rays - 1) / params_.max_carve_rays;
+  if (params_.carve_free_space && !hit_list_.empty() && max_rays > 0) {
+    const size_t stride = (hit_list_.size() + max_rays - 1) / max_rays;
     const float max_len = static_cast<float>(params_.max_carve_range_m);
     for (size_t i = 0; i < hit_points_.size(); i += stride) {
       const octomap::point3d end(hit_points_[i].x(), hit_points_[i].y(), hit_points_[i].z());

@@ -67,7 +67,15 @@ InsertStats Mapper::insert(const SonarScan& scan, const Pose& T_WSo, const Camer
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = thread_cpu_ms();
   colourise_scan(scan, T_WSo, view, params_.colour, params_.octree.min_range_m, params_.octree.max_range_m, &points_);
-  const InsertStats st = octree_.insert(points_, T_WSo.p);
+  // The carving budget of this scan: its share of max_carve_rays_per_s since the last scan (the
+  // first scan, or one whose stamp is not after the last, gets max_carve_rays).
+  int max_rays = -1;
+  const double per_s = params_.octree.max_carve_rays_per_s;
+  if (per_s > 0.0 && last_scan_t_ns_ >= 0 && scan.t_ns > last_scan_t_ns_)
+    max_rays = static_cast<int>(std::min<double>(params_.octree.max_carve_rays,
+                                                 std::ceil(per_s * ns_to_sec(scan.t_ns - last_scan_t_ns_) - 1e-6)));
+  last_scan_t_ns_ = std::max(last_scan_t_ns_, scan.t_ns);
+  const InsertStats st = octree_.insert(points_, T_WSo.p, max_rays);
   scan_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   scan_cpu_ms_.push_back(thread_cpu_ms() - cpu0);
   final_mesh_.reset();

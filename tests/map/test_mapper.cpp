@@ -95,3 +95,43 @@ TEST_CASE("mapper: a map without any scan finishes and exports an empty map", "[
   for (const char* f : {"map.ot", "map_cloud.ply", "map_mesh.ply", "map_top.png", "map_side.png"})
     CHECK(std::filesystem::exists(std::filesystem::path(dir) / f));
 }
+
+TEST_CASE("mapper: free-space carving is bounded per second of sonar time, not only per scan", "[map][mapper]") {
+  const TriangleMesh scene = test::two_planes_and_box();
+  std::mt19937 rng(2);
+  const Pose T_WSo = test::sonar_pose({0, 0, 1.5}, 0.35);
+  SonarGeometry geo;  // 256 x 64 beams: thousands of distinct hit voxels
+  SonarScan scan = test::simulate_scan(scene, T_WSo, geo, 0.0, &rng);
+  // Rays are one per distinct hit voxel, evenly subsampled down to the budget.
+  const auto carved = [](int hits, int budget) {
+    const int stride = (hits + budget - 1) / budget;
+    return (hits + stride - 1) / stride;
+  };
+  MapParams params;  // 2000 rays a scan, 10,000 a second
+  REQUIRE(params.octree.max_carve_rays == 2000);
+  REQUIRE(params.octree.max_carve_rays_per_s == 10000.0);
+  Mapper m(params);
+  const TimeNs t0 = 10 * kNsPerSec;
+  const std::pair<TimeNs, int> pings[] = {
+      {t0, 2000},                       // the first scan: the per-scan bound
+      {t0 + 50'000'000, 500},           // 50 ms later (20 Hz): 10,000 / s x 0.05 s
+      {t0 + 250'000'000, 2000},         // 200 ms later (5 Hz): 2000, the per-scan bound again
+      {t0 + 1'250'000'000, 2000},       // 1 s later: still never more than the per-scan bound
+      {t0 + 1'250'000'000 - 10, 2000},  // a stamp that goes back: the per-scan bound
+      {t0 + 1'263'000'000, 130}};       // 13 ms after the newest stamp: 130 rays
+  for (const auto& [t_ns, budget] : pings) {
+    scan.t_ns = t_ns;
+    const InsertStats st = m.add_scan(scan, T_WSo);
+    INFO("t = " << ns_to_sec(t_ns - t0) << " s, " << st.hit_voxels << " hit voxels");
+    REQUIRE(st.hit_voxels > 2000);
+    CHECK(st.carved_rays == carved(st.hit_voxels, budget));
+  }
+  // Without the per-second bound every scan carves up to max_carve_rays.
+  params.octree.max_carve_rays_per_s = 0.0;
+  Mapper unbounded(params);
+  for (const auto& [t_ns, budget] : pings) {
+    scan.t_ns = t_ns;
+    const InsertStats st = unbounded.add_scan(scan, T_WSo);
+    CHECK(st.carved_rays == carved(st.hit_voxels, 2000));
+  }
+}

@@ -25,9 +25,9 @@ Mapper map_scene(const TriangleMesh& scene, double sigma_m, int scans, MapParams
     const Pose T_WSo = test::sonar_pose({0.0, -0.6 + 1.2 * i / std::max(1, scans - 1), 1.5}, 0.35, 0.1 * std::sin(i));
     const Pose T_WC = test::camera_pose_from_sonar(T_WSo, {0.0, 0.1, 0.05});
     const cv::Mat img = test::render_image(scene, T_WC, K);
-    mapper.add_image(1000 * i, img, T_WC);
+    mapper.add_image(200'000'000 * i, img, T_WC);  // 5 Hz (the carving budget is per second too)
     SonarScan scan = test::simulate_scan(scene, T_WSo, geo, sigma_m, &rng);
-    scan.t_ns = 1000 * i + 10;
+    scan.t_ns = 200'000'000 * i + 10;
     mapper.add_scan(scan, T_WSo);
   }
   mapper.finish();

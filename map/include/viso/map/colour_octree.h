@@ -31,7 +31,7 @@ struct MapVoxel {
 struct InsertStats {
   int points = 0;          // points inserted
   int hit_voxels = 0;      // distinct voxels hit
-  int carved_rays = 0;     // rays carved (<= OctreeParams::max_carve_rays)
+  int carved_rays = 0;     // rays carved (<= the insert's max_rays)
   int free_voxels = 0;     // distinct voxels updated as free
 };
 
@@ -39,8 +39,9 @@ class ColourOctree {
  public:
   explicit ColourOctree(const OctreeParams& params);
 
-  // Inserts one scan's points (world frame) seen from the sonar origin p_SoinW.
-  InsertStats insert(const std::vector<ColouredPoint>& points, const Eigen::Vector3d& p_SoinW);
+  // Inserts one scan's points (world frame) seen from the sonar origin p_SoinW, carving at most
+  // max_rays rays (OctreeParams::max_carve_rays when negative, and never more than that).
+  InsertStats insert(const std::vector<ColouredPoint>& points, const Eigen::Vector3d& p_SoinW, int max_rays = -1);
 
   // Writes the mean colours into the octree's leaves and updates its inner nodes.
   void sync();

@@ -58,6 +58,13 @@ struct OctreeParams {
   double clamp_max = 0.97;
   bool carve_free_space = true;   // integrate free space along the beams
   int max_carve_rays = 2000;      // per scan: rays (unique end voxels) carved; more are subsampled
+  // And per second of sonar time: a scan carves at most max_carve_rays_per_s times the time since
+  // the last mapped scan (0: no such bound). The 90 x 40 deg mode's 5 Hz carves 2000 rays a scan
+  // either way; the 40 x 40 deg mode's 20 Hz 500, not 2000. Carving is most of the map's cost
+  // (25 -> 13 ms a scan at 20 Hz, the map alone 2.05 -> 3.8x real time on one core), and the
+  // overlapping 20 Hz scans carve the same free space four times over (60 s tank_normal, 40 x 40 deg
+  // at 20 Hz, VISO poses: accuracy 1.8 -> 1.5 cm mean, completeness 93.3 -> 94.7 %).
+  double max_carve_rays_per_s = 10000.0;
   double max_carve_range_m = 15.0;  // rays are carved over at most this length (ending at the hit)
   int prune_every_scans = 25;     // inner occupancy update + prune period (memory bound)
   int min_occupied_neighbours = 1;  // voxel list (cloud, mesh, renders, metrics): drop occupied
@@ -77,6 +84,8 @@ struct OctreeParams {
     v("clamp_max", clamp_max, "upper occupancy clamp");
     v("carve_free_space", carve_free_space, "carve free space along beams");
     v("max_carve_rays", max_carve_rays, "carved rays per scan (bounds the cost)");
+    v("max_carve_rays_per_s", max_carve_rays_per_s,
+      "carved rays per second of sonar time: a scan carves at most this times the time since the last one (0: no bound)");
     v("max_carve_range_m", max_carve_range_m, "carved length of a ray before its hit, m");
     v("prune_every_scans", prune_every_scans, "scans between octree prunes");
     v("min_occupied_neighbours", min_occupied_neighbours,

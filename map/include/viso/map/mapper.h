@@ -76,6 +76,7 @@ class Mapper {
   ColourOctree octree_;
   std::deque<BufferedImage> images_;
   std::vector<ColouredPoint> points_;  // last scan, reused
+  TimeNs last_scan_t_ns_ = -1;  // the last inserted scan (OctreeParams::max_carve_rays_per_s)
   std::vector<double> scan_ms_, scan_cpu_ms_;
   std::optional<TriangleMesh> final_mesh_;
 };
