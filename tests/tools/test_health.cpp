@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <functional>
 #include <random>
 
 #include "../common/test_sensors.h"
@@ -72,9 +73,11 @@ namespace {
 
 // SIO on a simulated scene (tests/sonar/sonar_sim.h, pencil beam with 1 cm range noise): still for
 // 2 s, then a smooth start to 0.25 m/s along +x, heading +x, for `seconds` in all; noise-free IMU,
-// except that from 6 s on its accelerometer reads accel_bias_mps2 more.
+// except that from 6 s on its accelerometer reads accel_bias_mps2 more. Scans every scan_every IMU
+// samples (40: 5 Hz); inspect sees the System at the end.
 std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double seconds, SystemCounts* counts,
-                                      SystemConfig cfg = {}, const Vec3& accel_bias_mps2 = Vec3::Zero()) {
+                                      SystemConfig cfg = {}, const Vec3& accel_bias_mps2 = Vec3::Zero(),
+                                      int scan_every = 40, const std::function<void(const System&)>& inspect = {}) {
   cfg.run.mode = "sio";
   cfg.run.build_map = false;
   RigCalibration rig = imu_and_sonar();
@@ -92,7 +95,7 @@ std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double
     s.gyro_radps.setZero();
     s.accel_mps2 = Vec3(a, 0.0, 0.0) - g_W + (t >= 6.0 ? accel_bias_mps2 : Vec3::Zero());
     sys.feed(Measurement{s});
-    if (k % 40 == 20) {
+    if (k % scan_every == scan_every / 2) {
       SonarScan scan = sonar::testing::simulate_scan(scene, Pose(Mat3::Identity(), Vec3(x, 0, 0)) * sonar::testing::sim_T_ISo(), &rng, 0.01);
       scan.t_ns = s.t_ns;
       scan.source = "test";
@@ -101,6 +104,7 @@ std::vector<std::string> sio_warnings(const sonar::testing::Scene& scene, double
   }
   REQUIRE(sys.initialized());
   *counts = sys.counts();
+  if (inspect) inspect(sys);
   return sys.warnings();
 }
 
@@ -150,4 +154,22 @@ TEST_CASE("health: without a camera, sonar corrections that keep one sign for 5 
   CHECK(c.sonar_bias_stretches == 0);
   CHECK(c.sonar_bias_chi2_max > 0.0);
   CHECK(c.sonar_bias_chi2_max < 0.5 * cfg.health.bias_chi2);
+}
+
+TEST_CASE("sonar rate cap in the System: skipped scans are counted, not timed", "[tools][health]") {
+  // A 20 Hz sonar, sonar.max_rate_hz 10: every other scan after initialisation is skipped. The
+  // `sonar` stage times the processed scans only, as its parts do.
+  SystemCounts c;
+  std::size_t timed = 0, features_timed = 0;
+  sio_warnings(sonar::testing::tank_scene(), 8.0, &c, SystemConfig{}, Vec3::Zero(), 10, [&](const System& sys) {
+    timed = sys.sonar_timing().count();
+    features_timed = sys.sonar_features_timing().count();
+  });
+  const long long after_init = c.scans - c.scans_before_init;
+  INFO(c.scans << " scans, " << c.scans_before_init << " before initialisation, " << c.sonar_skipped << " skipped");
+  REQUIRE(c.scans == 160);
+  CHECK(c.sonar_skipped >= after_init / 2 - 1);
+  CHECK(c.sonar_skipped <= after_init / 2 + 1);
+  CHECK(timed == static_cast<std::size_t>(after_init - c.sonar_skipped));
+  CHECK(features_timed == timed);
 }
