@@ -1,9 +1,13 @@
 // Monte-Carlo NEES and timing benchmark of the VIO filter on the feature-level synthetic world:
-//   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.95] [online_calibration=1] [first_seed=100]
+//   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.99] [online_calibration=1] [first_seed=100]
 //   [max_tracks] (0: no features, the IMU propagation's own consistency) [tank_radius_m=7]
-//   [pixel_sigma=1] (simulated, and told to the filter)
+//   [pixel_sigma=1] (simulated, and told to the filter) [sigma_extrinsic_rot_rad] [sigma_extrinsic_pos_m]
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
-// the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame.
+// the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame; with 20
+// runs or more, also how many consecutive 10-run sets pass the test on their own (at least 90% of
+// the timesteps inside their 10-run band, position and orientation). The errors of one run are
+// correlated over time, so even a consistent filter fails some 10-run sets: `max_tracks` 0 (the
+// IMU propagation alone, consistent by construction) gives the rate to compare with.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -87,6 +91,38 @@ int main(int argc, char** argv) {
       ++cnt;
     }
     if (cnt > 0) std::printf("  %5.1f  %6.2f  %6.2f  %6.2f  %6.2f\n", b0, sp / cnt, st / cnt, stilt / cnt, syaw / cnt);
+  }
+  // The test on each consecutive set of 10 runs (its minimum): share of timesteps whose
+  // 10-run average NEES lies inside the 10-run band, position and orientation.
+  if (runs >= 20) {
+    const int set = 10;
+    const double lo10 = filter::chi2_quantile(0.025, 3 * set) / set, hi10 = filter::chi2_quantile(0.975, 3 * set) / set;
+    int sets = 0, pass_p = 0, pass_th = 0, pass_both = 0;
+    std::vector<double> frac_p, frac_th;
+    for (int s0 = 0; s0 + set <= runs; s0 += set) {
+      int ip = 0, it = 0;
+      for (std::size_t k = 0; k < T; ++k) {
+        double np = 0, nt = 0;
+        for (int r = s0; r < s0 + set; ++r) {
+          np += res[r].nees_p[k] / set;
+          nt += res[r].nees_theta[k] / set;
+        }
+        ip += (np >= lo10 && np <= hi10);
+        it += (nt >= lo10 && nt <= hi10);
+      }
+      const bool okp = ip >= 0.9 * T, okt = it >= 0.9 * T;
+      ++sets;
+      pass_p += okp;
+      pass_th += okt;
+      pass_both += okp && okt;
+      frac_p.push_back(100.0 * ip / T);
+      frac_th.push_back(100.0 * it / T);
+    }
+    std::sort(frac_p.begin(), frac_p.end());
+    std::sort(frac_th.begin(), frac_th.end());
+    std::printf("10-run sets (band [%.2f, %.2f]): %d of %d have >= 90%% of timesteps inside for both (position %d, orientation %d); "
+                "inside, worst / median: position %.1f / %.1f%%, orientation %.1f / %.1f%%\n",
+                lo10, hi10, pass_both, sets, pass_p, pass_th, frac_p.front(), frac_p[frac_p.size() / 2], frac_th.front(), frac_th[frac_th.size() / 2]);
   }
   auto summary = [](std::vector<double> v, double* mean, double* p99) {
     std::sort(v.begin(), v.end());
