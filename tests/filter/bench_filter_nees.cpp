@@ -2,6 +2,7 @@
 //   build/tests/filter/bench_filter_nees [runs=10] [duration_s=30] [use_fej=1] [chi2_probability=0.99] [online_calibration=1] [first_seed=100]
 //   [max_tracks] (0: no features, the IMU propagation's own consistency) [tank_radius_m=7]
 //   [pixel_sigma=1] (simulated, and told to the filter) [sigma_extrinsic_rot_rad] [sigma_extrinsic_pos_m]
+//   [vary_trajectory=0] (1: each run flies its own stretch of the loop, drawn from its seed)
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
 // the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame; with 20
 // runs or more, also how many consecutive 10-run sets pass the test on their own (at least 90% of
@@ -42,6 +43,11 @@ int main(int argc, char** argv) {
     if (argc > 7) cfg.max_tracks = std::atoi(argv[7]);
     if (argc > 8) cfg.tank_radius_m = std::atof(argv[8]);  // landmark distance (parallax)
     if (argc > 9) cfg.pixel_sigma = mp.sigma_px = std::atof(argv[9]);  // simulated and assumed
+    if (argc > 12 && std::atoi(argv[12]) != 0) {
+      // Each run flies its own stretch of the loop (its periods 4-15 s repeat only after 1260 s).
+      std::mt19937 traj_rng(cfg.seed);
+      cfg.trajectory_offset_s = std::uniform_real_distribution<double>(0.0, 1260.0)(traj_rng);
+    }
     const test::SimFeatureWorld world(cfg);
     res.push_back(test::run_vio(world, fp, mp, seed0 + s));
     times.insert(times.end(), res.back().update_ms.begin(), res.back().update_ms.end());

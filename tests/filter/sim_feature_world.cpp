@@ -33,7 +33,7 @@ SimFeatureWorld::SimFeatureWorld(const SimConfig& cfg) : cfg_(cfg), rng_(cfg.see
 }
 
 // A gentle ROV-like motion: a 1.5 m loop with heave, slow yaw sweep and small roll/pitch.
-void SimFeatureWorld::truth(double t, Mat3* R_WI, Vec3* p, Vec3* v, Vec3* a_W, Vec3* w_I) const {
+void SimFeatureWorld::truth(double t_s, Mat3* R_WI, Vec3* p, Vec3* v, Vec3* a_W, Vec3* w_I) const {
   if (cfg_.still) {
     *R_WI = rot_zyx(0.4, 0.05, -0.03);
     *p = Vec3(0.5, -0.2, 0.1);
@@ -42,6 +42,7 @@ void SimFeatureWorld::truth(double t, Mat3* R_WI, Vec3* p, Vec3* v, Vec3* a_W, V
     w_I->setZero();
     return;
   }
+  const double t = t_s + cfg_.trajectory_offset_s;
   const double w1 = 2 * M_PI / 12.0, w2 = 2 * M_PI / 9.0, w3 = 2 * M_PI / 7.0;
   const double A = 1.5, B = 1.0, C = 0.3;
   *p = Vec3(A * std::sin(w1 * t), B * std::sin(w2 * t), C * std::sin(w3 * t));

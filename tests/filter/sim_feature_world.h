@@ -30,6 +30,7 @@ struct SimConfig {
   double track_drop_prob = 0.05;  // per frame: a track ends early (occlusion)
   double time_offset_true_s = 0.002;  // t_imu = t_cam + t_d
   bool still = false;                 // the rig stands still (tilted) for the whole sequence
+  double trajectory_offset_s = 0.0;  // fly the motion from this time of the loop on (another stretch)
   double outlier_fraction = 0.0;      // observations replaced by a wrong match (10-40 px off)
   ImuNoise noise;
   unsigned seed = 1;
