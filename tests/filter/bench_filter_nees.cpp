@@ -61,24 +61,29 @@ int main(int argc, char** argv) {
   }
   std::size_t T = res[0].t_s.size();
   for (const auto& r : res) T = std::min(T, r.t_s.size());
-  const double lo = filter::chi2_quantile(0.025, 3 * runs) / runs, hi = filter::chi2_quantile(0.975, 3 * runs) / runs;
-  int in_p = 0, in_th = 0, below_p = 0, below_th = 0, above_p = 0, above_th = 0;
-  double avg_p = 0, avg_th = 0;
-  for (std::size_t k = 0; k < T; ++k) {
-    double np = 0, nt = 0;
-    for (const auto& r : res) {
-      np += r.nees_p[k] / runs;
-      nt += r.nees_theta[k] / runs;
-    }
-    in_p += (np >= lo && np <= hi);
-    in_th += (nt >= lo && nt <= hi);
-    below_p += np < lo;
-    above_p += np > hi;
-    below_th += nt < lo;
-    above_th += nt > hi;
-    avg_p += np / T;
-    avg_th += nt / T;
-  }
+  // Run-averaged NEES of runs [r0, r1) at each timestep, and the two-sided 95% band of such an
+  // average over n runs (3 dof each).
+  using Series = std::vector<double> test::VioRunResult::*;
+  const auto run_average = [&](int r0, int r1, Series series) {
+    std::vector<double> avg(T, 0.0);
+    for (int r = r0; r < r1; ++r)
+      for (std::size_t k = 0; k < T; ++k) avg[k] += (res[r].*series)[k] / (r1 - r0);
+    return avg;
+  };
+  const auto band = [](int n) {
+    return std::make_pair(filter::chi2_quantile(0.025, 3 * n) / n, filter::chi2_quantile(0.975, 3 * n) / n);
+  };
+  const auto [lo, hi] = band(runs);
+  const std::vector<double> np = run_average(0, runs, &test::VioRunResult::nees_p);
+  const std::vector<double> nt = run_average(0, runs, &test::VioRunResult::nees_theta);
+  const auto count = [&](const std::vector<double>& v, auto pred) {
+    return static_cast<int>(std::count_if(v.begin(), v.end(), pred));
+  };
+  const auto inside = [&](double l, double h) { return [l, h](double x) { return x >= l && x <= h; }; };
+  const int in_p = count(np, inside(lo, hi)), in_th = count(nt, inside(lo, hi));
+  const int below_p = count(np, [&](double x) { return x < lo; }), above_p = count(np, [&](double x) { return x > hi; });
+  const int below_th = count(nt, [&](double x) { return x < lo; }), above_th = count(nt, [&](double x) { return x > hi; });
+  const double avg_p = std::accumulate(np.begin(), np.end(), 0.0) / T, avg_th = std::accumulate(nt.begin(), nt.end(), 0.0) / T;
   // The curves' summary: run-averaged NEES, averaged over time bins (where it leaves the band).
   const double bin_s = std::max(1.0, duration / 15.0);
   std::printf("time bins of %.1f s: t_s  NEES_p  NEES_theta (band [%.2f, %.2f])  NEES_tilt (2 dof)  NEES_yaw (1 dof)\n",
@@ -102,20 +107,12 @@ int main(int argc, char** argv) {
   // 10-run average NEES lies inside the 10-run band, position and orientation.
   if (runs >= 20) {
     const int set = 10;
-    const double lo10 = filter::chi2_quantile(0.025, 3 * set) / set, hi10 = filter::chi2_quantile(0.975, 3 * set) / set;
+    const auto [lo10, hi10] = band(set);
     int sets = 0, pass_p = 0, pass_th = 0, pass_both = 0;
     std::vector<double> frac_p, frac_th;
     for (int s0 = 0; s0 + set <= runs; s0 += set) {
-      int ip = 0, it = 0;
-      for (std::size_t k = 0; k < T; ++k) {
-        double np = 0, nt = 0;
-        for (int r = s0; r < s0 + set; ++r) {
-          np += res[r].nees_p[k] / set;
-          nt += res[r].nees_theta[k] / set;
-        }
-        ip += (np >= lo10 && np <= hi10);
-        it += (nt >= lo10 && nt <= hi10);
-      }
+      const int ip = count(run_average(s0, s0 + set, &test::VioRunResult::nees_p), inside(lo10, hi10));
+      const int it = count(run_average(s0, s0 + set, &test::VioRunResult::nees_theta), inside(lo10, hi10));
       const bool okp = ip >= 0.9 * T, okt = it >= 0.9 * T;
       ++sets;
       pass_p += okp;

@@ -1,6 +1,5 @@
 #include "viso/tools/system.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -140,14 +139,17 @@ void System::on_scan(const SonarScan& s) {
   if (sonar_) {
     // The `sonar` stage times the processed scans only: a scan skipped by sonar.max_rate_hz costs
     // nothing, and counting it would halve the time per scan at 20 Hz.
-    const auto t0 = std::chrono::steady_clock::now();
-    sonar_->process(filter_, s);
-    if (sonar_->last_step().skipped) {
-      ++counts_.sonar_skipped;
-    } else {
-      sonar_ms_.add_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      note_sonar_step(s.t_ns, sonar_->last_step());
+    bool skipped = false;
+    {
+      ScopedTimer t(&sonar_ms_);
+      sonar_->process(filter_, s);
+      skipped = sonar_->last_step().skipped;
+      if (skipped) t.cancel();
     }
+    if (skipped)
+      ++counts_.sonar_skipped;
+    else
+      note_sonar_step(s.t_ns, sonar_->last_step());
   } else if (!filter_.propagate_to(s.t_ns)) {
     return;
   }

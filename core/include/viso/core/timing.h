@@ -42,6 +42,7 @@ class ScopedTimer {
     if (stats_)
       stats_->add_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count());
   }
+  void cancel() { stats_ = nullptr; }  // this scope's time is not recorded
   ScopedTimer(const ScopedTimer&) = delete;
   ScopedTimer& operator=(const ScopedTimer&) = delete;
 
