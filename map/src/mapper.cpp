@@ -6,18 +6,12 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
-#include <time.h>
 
+#include "viso/core/timing.h"
 #include "viso/map/mesher.h"
 
 namespace viso::map {
 namespace {
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
 
 // mean, p99, max of a sample (sorted in place).
 void summarise(std::vector<double> s, double* mean, double* p99, double* max) {

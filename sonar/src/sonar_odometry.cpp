@@ -1,15 +1,14 @@
 #include "viso/sonar/sonar_odometry.h"
 
-#include "stage_clock.h"
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
+#include "viso/core/timing.h"
+
 namespace viso::sonar {
 namespace {
 
-using detail::thread_cpu_ms;
 double ms_since(double t0) { return thread_cpu_ms() - t0; }
 
 }  // namespace

@@ -3,11 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "stage_clock.h"
+#include "viso/core/timing.h"
 
 namespace viso::sonar {
-
-using detail::thread_cpu_ms;
 
 SonarUpdater::SonarUpdater(const Pose& T_ISo, SonarUpdaterParams params)
     : p_(params), T_ISo_fixed_(T_ISo), keyframes_(params.keyframes) {}

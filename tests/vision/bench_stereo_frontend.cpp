@@ -4,10 +4,10 @@
 #include <opencv2/core/utility.hpp>
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <iostream>
 
 #include "synthetic_stereo.h"
+#include "viso/core/timing.h"
 #include "viso/vision/stereo_frontend.h"
 
 using namespace viso;
@@ -21,12 +21,6 @@ Pose bench_pose(int k) {
   return Pose(so3_exp(Eigen::Vector3d(0.10 * std::sin(s / 20), 0.15 * std::sin(s / 30),
                                       0.05 * std::sin(s / 25))),
               Eigen::Vector3d(0.5 * std::sin(s / 25), 0.3 * std::sin(s / 35), 0.3 * std::sin(s / 40)));
-}
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 struct Stat {

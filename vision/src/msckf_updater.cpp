@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <unordered_set>
 
 #include "viso/core/csv.h"
+#include "viso/core/timing.h"
 
 namespace viso::vision {
 
@@ -180,8 +180,7 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
 
 filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks& frame) {
   const auto t_start = std::chrono::steady_clock::now();
-  timespec cpu0{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
+  const double cpu0_ms = thread_cpu_ms();
   filter::UpdateResult result;
   last_p_FinW_.clear();
   // Clone key: the camera stamp; when t_d is not estimated, the fixed offset shifts it.
@@ -239,9 +238,7 @@ filter::UpdateResult MsckfUpdater::process(filter::Filter& f, const FrameTracks&
     }
   }
   last_update_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
-  timespec cpu1{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu1);
-  last_update_cpu_ms_ = (cpu1.tv_sec - cpu0.tv_sec) * 1e3 + (cpu1.tv_nsec - cpu0.tv_nsec) * 1e-6;
+  last_update_cpu_ms_ = thread_cpu_ms() - cpu0_ms;
   return result;
 }
 

@@ -3,27 +3,20 @@
 #include <opencv2/video/tracking.hpp>
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numeric>
 
 #include "viso/core/csv.h"
 
+#include "viso/core/timing.h"
+
 namespace viso::vision {
 namespace {
 
-// Stage timer: CPU time of the calling thread (what one core spends, unaffected by other
+// Stage times are CPU time of the calling thread (what one core spends, unaffected by other
 // processes sharing the machine).
-struct Clock {
-  using time_point = double;
-  static double now() {
-    timespec ts{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-  }
-};
-double ms_since(double t0) { return Clock::now() - t0; }
+double ms_since(double t0) { return thread_cpu_ms() - t0; }
 
 // Throws InputError naming the first unusable tunable (before any member is built from it).
 const StereoFrontendParams& validated(const StereoFrontendParams& params) {
@@ -122,7 +115,7 @@ FrameTracks StereoFrontend::process(const StereoFrame& frame, const Eigen::Matri
 
 void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_C0prev_C0cur,
                              FrameTracks* out) {
-  const auto t_start = Clock::now();
+  const auto t_start = thread_cpu_ms();
   const auto wall_start = std::chrono::steady_clock::now();
   if (!R_C0prev_C0cur.allFinite() ||
       (R_C0prev_C0cur.transpose() * R_C0prev_C0cur - Eigen::Matrix3d::Identity()).norm() > 1e-6)
@@ -135,7 +128,7 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   out->lost_ids.clear();
   out->num_detected = out->num_tracked = out->num_rejected = 0;
 
-  auto t0 = Clock::now();
+  auto t0 = thread_cpu_ms();
   const bool clahe = p_.use_clahe && p_.clahe_for_tracking;
   preprocess(frame.left, frame.left_grey, frame.left_path, clahe, &cur_left_);  // throws before any state changes
   // The left image's tile maps for the right one too (clahe_shared_maps): a point seen by both
@@ -149,11 +142,11 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
   cur_.clear();
   track_temporal(R_C0prev_C0cur, out);  // fills cur_ with the surviving tracks
 
-  t0 = Clock::now();
+  t0 = thread_cpu_ms();
   out->num_detected = prune_and_detect();
   timings_.detect_ms = ms_since(t0);
 
-  t0 = Clock::now();
+  t0 = thread_cpu_ms();
   match_stereo();
   timings_.stereo_ms = ms_since(t0);
 

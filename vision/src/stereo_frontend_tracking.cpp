@@ -1,28 +1,20 @@
 // StereoFrontend stages: temporal KLT + RANSAC, grid pruning + detection, stereo matching.
 #include <opencv2/video/tracking.hpp>
 #include <algorithm>
-#include <chrono>
-#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numeric>
 
 #include "viso/vision/stereo_frontend.h"
 
+#include "viso/core/timing.h"
+
 namespace viso::vision {
 namespace {
 
-// Stage timer: CPU time of the calling thread (what one core spends, unaffected by other
+// Stage times are CPU time of the calling thread (what one core spends, unaffected by other
 // processes sharing the machine).
-struct Clock {
-  using time_point = double;
-  static double now() {
-    timespec ts{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-  }
-};
-double ms_since(double t0) { return Clock::now() - t0; }
+double ms_since(double t0) { return thread_cpu_ms() - t0; }
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool inside(const CameraIntrinsics& cam, const cv::Point2f& px, double border) {
@@ -73,7 +65,7 @@ void StereoFrontend::track_subset(const std::vector<cv::Mat>& a, const std::vect
 void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTracks* out) {
   timings_.temporal_ms = timings_.ransac_ms = 0;
   if (!have_prev_ || prev_.size() == 0) return;
-  const auto t0 = Clock::now();
+  const auto t0 = thread_cpu_ms();
   const CameraIntrinsics& cam = rig_.cam0();
   const size_t n = prev_.size();
   // Seed each feature where the rotation alone moves it (infinite depth): the bearing in C(k)
@@ -144,7 +136,7 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
   }
   timings_.temporal_ms = ms_since(t0);
 
-  const auto t1 = Clock::now();
+  const auto t1 = thread_cpu_ms();
   mask_.assign(src_index_.size(), 1);
   if (p_.use_ransac && static_cast<int>(src_index_.size()) >= p_.ransac_min_tracks)
     ransac_.run(xy_prev_, xy_cur_, R_prev_cur, p_.ransac_threshold_px, 0.5 * (cam.fu + cam.fv),

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,14 @@ class ScopedTimer {
   TimingStats* stats_;
   std::chrono::steady_clock::time_point t0_;
 };
+
+// CPU time of the calling thread in ms (CLOCK_THREAD_CPUTIME_ID): the stage timings, which must
+// not count the time the thread waited for a core that another process was using.
+inline double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 // Peak resident set size of this process in MiB (getrusage).
 double peak_rss_mib();
