@@ -5,10 +5,12 @@
 //   [vary_trajectory=0] (1: each run flies its own stretch of the loop, drawn from its seed)
 // Prints the fraction of timesteps whose run-averaged NEES (position, orientation) lies inside
 // the two-sided 95% chi-square band, final errors, and the MSCKF update time per frame; with 20
-// runs or more, also how many consecutive 10-run sets pass the test on their own (at least 90% of
-// the timesteps inside their 10-run band, position and orientation). The errors of one run are
-// correlated over time, so even a consistent filter fails some 10-run sets: `max_tracks` 0 (the
-// IMU propagation alone, consistent by construction) gives the rate to compare with.
+// runs or more, also how many consecutive sets of 10 (and of 20, 50, 100 runs, when there are two
+// or more) pass the test on their own (at least 90% of the timesteps inside their band, position
+// and orientation). The errors of one run are correlated over time, so even a consistent filter
+// fails some sets, about as often at any set size: `max_tracks` 0 (the IMU propagation alone,
+// consistent by construction) gives the rate to compare with. An excess of NEES shows as a rate
+// that falls with the set size.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -103,16 +105,18 @@ int main(int argc, char** argv) {
     }
     if (cnt > 0) std::printf("  %5.1f  %6.2f  %6.2f  %6.2f  %6.2f\n", b0, sp / cnt, st / cnt, stilt / cnt, syaw / cnt);
   }
-  // The test on each consecutive set of 10 runs (its minimum): share of timesteps whose
-  // 10-run average NEES lies inside the 10-run band, position and orientation.
-  if (runs >= 20) {
-    const int set = 10;
-    const auto [lo10, hi10] = band(set);
+  // The test on each consecutive set of N runs (10 is its minimum; larger sets have
+  // narrower bands, so they detect a smaller excess): share of timesteps whose N-run average NEES
+  // lies inside the N-run band, position and orientation. Sets of N are printed when there are at
+  // least two of them.
+  for (const int set : {10, 20, 50, 100}) {
+    if (runs < 2 * set) break;
+    const auto [lo_n, hi_n] = band(set);
     int sets = 0, pass_p = 0, pass_th = 0, pass_both = 0;
     std::vector<double> frac_p, frac_th;
     for (int s0 = 0; s0 + set <= runs; s0 += set) {
-      const int ip = count(run_average(s0, s0 + set, &test::VioRunResult::nees_p), inside(lo10, hi10));
-      const int it = count(run_average(s0, s0 + set, &test::VioRunResult::nees_theta), inside(lo10, hi10));
+      const int ip = count(run_average(s0, s0 + set, &test::VioRunResult::nees_p), inside(lo_n, hi_n));
+      const int it = count(run_average(s0, s0 + set, &test::VioRunResult::nees_theta), inside(lo_n, hi_n));
       const bool okp = ip >= 0.9 * T, okt = it >= 0.9 * T;
       ++sets;
       pass_p += okp;
@@ -123,9 +127,9 @@ int main(int argc, char** argv) {
     }
     std::sort(frac_p.begin(), frac_p.end());
     std::sort(frac_th.begin(), frac_th.end());
-    std::printf("10-run sets (band [%.2f, %.2f]): %d of %d have >= 90%% of timesteps inside for both (position %d, orientation %d); "
+    std::printf("%d-run sets (band [%.2f, %.2f]): %d of %d have >= 90%% of timesteps inside for both (position %d, orientation %d); "
                 "inside, worst / median: position %.1f / %.1f%%, orientation %.1f / %.1f%%\n",
-                lo10, hi10, pass_both, sets, pass_p, pass_th, frac_p.front(), frac_p[frac_p.size() / 2], frac_th.front(), frac_th[frac_th.size() / 2]);
+                set, lo_n, hi_n, pass_both, sets, pass_p, pass_th, frac_p.front(), frac_p[frac_p.size() / 2], frac_th.front(), frac_th[frac_th.size() / 2]);
   }
   auto summary = [](std::vector<double> v, double* mean, double* p99) {
     std::sort(v.begin(), v.end());
