@@ -114,13 +114,20 @@ SensorInfo read_sensor_yaml(const std::string& path, const std::string& name) {
     K.fu = in[0], K.fv = in[1], K.cu = in[2], K.cv = in[3];
     if (root["distortion_model"]) {
       const std::string dm = root["distortion_model"].as<std::string>();
-      if (dm != "radial-tangential" && dm != "radtan" && dm != "plumb_bob")
-        throw InputError(c.err("distortion_model", "only 'radial-tangential' is supported, got '" + dm + "'"));
+      if (dm == "equidistant" || dm == "equi" || dm == "fisheye") {
+        K.model = DistortionModel::kEquidistant;
+      } else if (dm != "radial-tangential" && dm != "radtan" && dm != "plumb_bob") {
+        throw InputError(c.err("distortion_model", "expected 'radial-tangential' (radtan, plumb_bob) or 'equidistant' (equi, fisheye), got '" + dm + "'"));
+      }
     }
     if (root["distortion_coefficients"]) {
       const auto d = as_doubles(root["distortion_coefficients"], "distortion_coefficients", c, 0);
-      if (d.size() < 4) throw InputError(c.err("distortion_coefficients", "expected 4 values"));
-      for (int i = 0; i < 4; ++i) K.dist[i] = d[i];
+      // radial-tangential: k1 k2 p1 p2, or with OpenCV's k3 fifth; equidistant: k1 k2 k3 k4.
+      const bool equi = K.model == DistortionModel::kEquidistant;
+      if (equi ? d.size() != 4 : (d.size() != 4 && d.size() != 5))
+        throw InputError(c.err("distortion_coefficients", equi ? "expected 4 values (equidistant k1 k2 k3 k4), got " + std::to_string(d.size())
+                                                                : "expected 4 or 5 values (radial-tangential k1 k2 p1 p2 [k3]), got " + std::to_string(d.size())));
+      for (std::size_t i = 0; i < d.size(); ++i) K.dist[i] = d[i];
     }
     s.camera = K;
   } else if (s.sensor_type == "imu") {
@@ -171,9 +178,11 @@ void write_sensor_yaml(const std::string& path, const SensorInfo& s) {
     o << "resolution: [" << K.width << ", " << K.height << "]\n";
     o << "camera_model: pinhole\n";
     o << "intrinsics: [" << K.fu << ", " << K.fv << ", " << K.cu << ", " << K.cv << "]\n";
-    o << "distortion_model: radial-tangential\n";
-    o << "distortion_coefficients: [" << K.dist[0] << ", " << K.dist[1] << ", " << K.dist[2] << ", "
-      << K.dist[3] << "]\n";
+    const bool equi = K.model == DistortionModel::kEquidistant;
+    o << "distortion_model: " << (equi ? "equidistant" : "radial-tangential") << "\n";
+    o << "distortion_coefficients: [" << K.dist[0] << ", " << K.dist[1] << ", " << K.dist[2] << ", " << K.dist[3];
+    if (!equi && K.dist[4] != 0.0) o << ", " << K.dist[4];
+    o << "]\n";
   }
   if (s.imu) {
     o << "gyroscope_noise_density: " << s.imu->gyroscope_noise_density << "\n";

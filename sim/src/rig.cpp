@@ -51,8 +51,16 @@ SimRig make_rig(const SimConfig& c) {
   rig.K.width = cp.width;
   rig.K.height = cp.height;
   rig.K.fu = cp.fu, rig.K.fv = cp.fv, rig.K.cu = cp.cu, rig.K.cv = cp.cv;
-  if (cp.distortion.size() != 4) throw std::invalid_argument("camera.distortion: expected 4 values");
-  for (int i = 0; i < 4; ++i) rig.K.dist[i] = cp.distortion[i];
+  if (cp.distortion_model == "equidistant") {
+    rig.K.model = DistortionModel::kEquidistant;
+    if (cp.distortion.size() != 4) throw std::invalid_argument("camera.distortion: expected 4 values (equidistant k1 k2 k3 k4)");
+  } else if (cp.distortion_model == "radial-tangential") {
+    if (cp.distortion.size() != 4 && cp.distortion.size() != 5)
+      throw std::invalid_argument("camera.distortion: expected 4 or 5 values (radial-tangential k1 k2 p1 p2 [k3])");
+  } else {
+    throw std::invalid_argument("camera.distortion_model: expected radial-tangential or equidistant, got '" + cp.distortion_model + "'");
+  }
+  for (std::size_t i = 0; i < cp.distortion.size(); ++i) rig.K.dist[i] = cp.distortion[i];
 
   rig.sonar.fov_horizontal_deg = sp.fov_horizontal_deg;
   rig.sonar.fov_vertical_deg = sp.fov_vertical_deg;

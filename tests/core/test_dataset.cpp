@@ -190,6 +190,42 @@ TEST_CASE("the streaming reader merges all sensors in time order and skips bad r
   CHECK(has("non-finite points dropped"));
 }
 
+TEST_CASE("sensor.yaml lens models: equidistant (Kalibr pinhole-equi) and radtan with k3", "[dataset]") {
+  const fs::path dir = viso_test::process_temp_dir() / "viso_lens_yaml";
+  fs::create_directories(dir);
+  auto with = [&](const std::string& model, const std::string& coeffs) {
+    std::string y = cam_yaml(0.0);
+    const std::string from = "distortion_model: radial-tangential\ndistortion_coefficients: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]";
+    REQUIRE(y.find(from) != std::string::npos);
+    y.replace(y.find(from), from.size(), "distortion_model: " + model + "\ndistortion_coefficients: " + coeffs);
+    const std::string path = (dir / "sensor.yaml").string();
+    write_text(path, y);
+    return path;
+  };
+  const SensorInfo equi = read_sensor_yaml(with("equidistant", "[-0.013, 0.002, -0.0005, 0.0001]"), "cam0");
+  REQUIRE(equi.camera);
+  CHECK(equi.camera->model == DistortionModel::kEquidistant);
+  CHECK(equi.camera->dist[3] == Approx(0.0001));
+  // Written back as it was read.
+  const std::string out = (dir / "rt.yaml").string();
+  write_sensor_yaml(out, equi);
+  const SensorInfo back = read_sensor_yaml(out, "cam0");
+  CHECK(back.camera->model == DistortionModel::kEquidistant);
+  for (int i = 0; i < 4; ++i) CHECK(back.camera->dist[i] == Approx(equi.camera->dist[i]));
+  const SensorInfo k3 = read_sensor_yaml(with("radtan", "[-0.28, 0.07, 0.0002, 1.8e-05, 0.015]"), "cam0");
+  CHECK(k3.camera->model == DistortionModel::kRadTan);
+  CHECK(k3.camera->dist[4] == Approx(0.015));
+  write_sensor_yaml(out, k3);
+  CHECK(read_sensor_yaml(out, "cam0").camera->dist[4] == Approx(0.015));
+  // A count that fits neither model, or a model it does not know, is refused by name, not guessed.
+  CHECK_THROWS_WITH(read_sensor_yaml(with("equidistant", "[-0.013, 0.002, -0.0005]"), "cam0"),
+                    Catch::Contains("distortion_coefficients") && Catch::Contains("expected 4 values (equidistant"));
+  CHECK_THROWS_WITH(read_sensor_yaml(with("radial-tangential", "[-0.28, 0.07, 0.0002, 1.8e-05, 0.015, 0.1, 0.0, 0.0]"), "cam0"),
+                    Catch::Contains("expected 4 or 5 values"));
+  CHECK_THROWS_WITH(read_sensor_yaml(with("omni", "[0.1, 0.0, 0.0, 0.0]"), "cam0"),
+                    Catch::Contains("sensor.yaml") && Catch::Contains("distortion_model") && Catch::Contains("'omni'"));
+}
+
 TEST_CASE("missing or invalid sensor.yaml stops with a message naming file and key", "[dataset]") {
   const fs::path root = make_quirky_sequence();
   fs::remove(root / "mav0/cam1/sensor.yaml");

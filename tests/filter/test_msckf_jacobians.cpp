@@ -23,7 +23,9 @@ struct Fixture {
   std::unique_ptr<test::SimFeatureWorld> world;
   std::unique_ptr<Filter> f;
   std::unique_ptr<MsckfUpdater> upd;
-  explicit Fixture(bool stereo_rig_fixed = false) {
+  StereoRigModel rig;
+  // lens: the rig's cameras get an equidistant (fisheye) lens model of the world's focal length.
+  explicit Fixture(bool stereo_rig_fixed = false, bool lens = false) {
     cfg.duration_s = 2.0;
     world = std::make_unique<test::SimFeatureWorld>(cfg);
     FilterParams fp;
@@ -32,7 +34,15 @@ struct Fixture {
     f->initialize(0, world->truth_at_imu().front().x, Eigen::Matrix<double, 15, 15>::Identity() * 1e-4);
     MsckfParams mp;
     mp.stereo_rig_fixed = stereo_rig_fixed;
-    upd = std::make_unique<MsckfUpdater>(mp, world->rig());
+    rig = world->rig();
+    if (lens) {
+      CameraIntrinsics K;
+      K.fu = K.fv = rig.fu0;
+      K.model = DistortionModel::kEquidistant;
+      K.dist = {-0.013, 0.002, -0.0005, 0.0001, 0.0};
+      rig.cam0 = rig.cam1 = K;
+    }
+    upd = std::make_unique<MsckfUpdater>(mp, rig);
     upd->attach(*f);
     for (const ImuSample& s : world->imu()) f->feed_imu(s);
     for (int k = 1; k <= 4; ++k) REQUIRE(f->augment_clone(sec_to_ns(0.1 * k), "cam", upd->time_offset_block()));
@@ -59,10 +69,12 @@ std::vector<MsckfObservation> observe(const Fixture& fx, const Vec3& p_F,
 }  // namespace
 
 TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") {
-  // Both extrinsic models: T_IC0 and T_IC1 independent, or T_IC1 = T_IC0 T_C0C1 (rig fixed).
+  // Both extrinsic models: T_IC0 and T_IC1 independent, or T_IC1 = T_IC0 T_C0C1 (rig fixed); rows
+  // whitened by a distortion-free or a fisheye lens.
   const bool rig_fixed = GENERATE(false, true);
-  INFO("stereo_rig_fixed " << rig_fixed);
-  Fixture fx(rig_fixed);
+  const bool lens = GENERATE(false, true);
+  INFO("stereo_rig_fixed " << rig_fixed << ", fisheye lens " << lens);
+  Fixture fx(rig_fixed, lens);
   Filter& f = *fx.f;
   const auto clones = f.clones("cam");
   const Vec3 p_F = clones[0]->value * Vec3(4.0, 0.5, -0.3);  // in front of the cameras
@@ -104,6 +116,31 @@ TEST_CASE("MSCKF Jacobians match numerical differentiation", "[vision][msckf]") 
   FeatureLinearization lf;
   REQUIRE(fx.upd->linearize(f, obs, p_F, true, &lf));
   CHECK((lf.H_x - lin.H_x).norm() < 1e-12);
+}
+
+TEST_CASE("MSCKF rows through a fisheye lens are the pixel residuals over the focal length", "[vision][msckf]") {
+  // The pixel noise is isotropic in the distorted image; in normalised coordinates a fisheye
+  // stretches it by 1 / cos^2(theta) radially. The whitened rows must be (px_obs - px_pred) / fu0
+  // to first order in the pixel error, whatever the lens.
+  Fixture fx(false, true);
+  const CameraIntrinsics& K = *fx.rig.cam0;
+  const auto clones = fx.f->clones("cam");
+  const Vec3 p_C0(2.0, 1.2, 3.0);  // 38 deg off cam0's axis at the first clone
+  const Vec3 p_F = clones[0]->value * fx.upd->T_IC(0) * p_C0;
+  const Eigen::Vector2d d_px(0.7, -0.4);
+  std::vector<MsckfObservation> obs = observe(fx, p_F);
+  for (MsckfObservation& o : obs) o.xy_left = K.undistort(K.distort_project(o.xy_left) + d_px);
+  FeatureLinearization lin;
+  REQUIRE(fx.upd->linearize(*fx.f, obs, p_F, false, &lin));
+  const Eigen::Vector2d r_left = lin.r.head<2>();
+  CHECK((r_left - d_px / fx.rig.fu0).norm() < 0.01 * d_px.norm() / fx.rig.fu0);
+  // Left unwhitened (no lens model given) the same rows would be off by the lens's stretch there.
+  Fixture plain(false, false);
+  std::vector<MsckfObservation> obs_plain = observe(plain, p_F);
+  for (size_t i = 0; i < obs_plain.size(); ++i) obs_plain[i].xy_left = obs[i].xy_left;
+  FeatureLinearization lin_plain;
+  REQUIRE(plain.upd->linearize(*plain.f, obs_plain, p_F, false, &lin_plain));
+  CHECK((lin_plain.r.head<2>() - d_px / fx.rig.fu0).norm() > 0.1 * d_px.norm() / fx.rig.fu0);
 }
 
 TEST_CASE("FEJ visual Jacobians annihilate the unobservable directions at the first estimates",

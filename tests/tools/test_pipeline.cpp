@@ -70,6 +70,33 @@ TEST_CASE("VIO on a short simulated tank sequence tracks the ground truth", "[pi
     CHECK(fs::exists(fs::path(process_dir() / "vio") / f));
 }
 
+TEST_CASE("VIO through a fisheye (equidistant) lens tracks the ground truth", "[pipeline]") {
+  // The simulator renders through the lens model the sequence's sensor.yaml then declares; the
+  // reader, the front-end and the MSCKF's row whitening take it from there.
+  const fs::path seq = process_dir() / "seq_fisheye";
+  viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+  c.duration_s = 10.0;
+  c.seed = 12;
+  c.camera.fu = c.camera.fv = 350.0;  // about 125 x 90 deg
+  c.camera.distortion_model = "equidistant";
+  c.camera.distortion = {-0.013, 0.002, -0.0005, 0.0001};
+  viso::sim::simulate_sequence(c, seq.string());
+  viso::RunOptions o;
+  o.sequence = seq.string();
+  o.out_dir = (process_dir() / "vio_fisheye").string();
+  o.config.run.mode = "vio";
+  o.config.run.build_map = false;
+  o.plots = false;
+  const viso::RunResult r = viso::run_sequence(o);
+  REQUIRE(r.accuracy);
+  INFO("VIO fisheye: " << r.accuracy->ate.trans.rmse << " m, " << r.accuracy->ate.rot.rmse << " deg over " << r.path_length_m << " m");
+  CHECK(r.path_length_m > 1.0);
+  CHECK(r.accuracy->ate.trans.rmse < 0.05);
+  CHECK(r.accuracy->ate.rot.rmse < 1.0);
+  REQUIRE(r.accuracy->nees);
+  CHECK(r.accuracy->nees->mean_pos < 30.0);
+}
+
 TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   const viso::RunResult sio = run_mode("sio");
   REQUIRE(sio.accuracy);

@@ -42,6 +42,101 @@ TEST_CASE("undistort: core radtan model round-trips and agrees with OpenCV", "[v
   CHECK(worst_proj < 1e-6);
 }
 
+namespace {
+
+// A wide lens: equidistant (Kannala-Brandt) with Kalibr-like coefficients, about 125 x 90 deg.
+CameraIntrinsics fisheye_camera() {
+  CameraIntrinsics K;
+  K.fu = 350.0, K.fv = 352.0, K.cu = 378.0, K.cv = 238.0;
+  K.model = DistortionModel::kEquidistant;
+  K.dist = {-0.013, 0.002, -0.0005, 0.0001, 0.0};
+  return K;
+}
+
+}  // namespace
+
+TEST_CASE("undistort: equidistant (fisheye) model round-trips and agrees with cv::fisheye", "[vision]") {
+  const CameraIntrinsics cam = fisheye_camera();
+  const cv::Matx33d K(cam.fu, 0, cam.cu, 0, cam.fv, cam.cv, 0, 0, 1);
+  const cv::Vec4d D(cam.dist[0], cam.dist[1], cam.dist[2], cam.dist[3]);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::vector<cv::Point2d> px, xy_cv;
+  for (int i = 0; i < 500; ++i) px.emplace_back(U(rng) * (cam.width - 1), U(rng) * (cam.height - 1));
+  px.emplace_back(cam.cu, cam.cv);  // the axis itself
+  cv::fisheye::undistortPoints(px, xy_cv, K, D, cv::noArray(), cv::noArray(),
+                               cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+  double worst_roundtrip_px = 0, worst_vs_cv = 0, worst_proj = 0, widest_deg = 0;
+  std::vector<cv::Point3d> rays;
+  for (size_t i = 0; i < px.size(); ++i) {
+    const Eigen::Vector2d p(px[i].x, px[i].y);
+    const Eigen::Vector2d xy = cam.undistort(p);
+    REQUIRE(xy.allFinite());
+    widest_deg = std::max(widest_deg, std::atan(xy.norm()) * 180.0 / M_PI);
+    worst_roundtrip_px = std::max(worst_roundtrip_px, (cam.distort_project(xy) - p).norm());
+    worst_vs_cv = std::max(worst_vs_cv, (xy - Eigen::Vector2d(xy_cv[i].x, xy_cv[i].y)).norm());
+    rays.emplace_back(xy.x(), xy.y(), 1.0);
+  }
+  std::vector<cv::Point2d> px_cv;
+  cv::fisheye::projectPoints(rays, px_cv, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, D);
+  for (size_t i = 0; i < px.size(); ++i)
+    worst_proj = std::max(worst_proj, std::hypot(px_cv[i].x - px[i].x, px_cv[i].y - px[i].y));
+  CHECK(widest_deg > 60.0);  // the corners are far off the axis, where radtan would not reach
+  CHECK(worst_roundtrip_px < 1e-6);
+  CHECK(worst_vs_cv < 1e-6);  // normalised (tan(theta) of 1.7 at the corners)
+  CHECK(worst_proj < 1e-6);
+  // Beyond 90 deg a pixel has no normalised coordinates (a lens whose polynomial bends back).
+  CameraIntrinsics bent = cam;
+  bent.dist = {-0.2, 0.0, 0.0, 0.0, 0.0};  // theta_d peaks at about 0.86 rad (theta 1.29 rad)
+  CHECK_FALSE(bent.undistort(Eigen::Vector2d(bent.cu + 0.95 * bent.fu, bent.cv)).allFinite());
+}
+
+TEST_CASE("undistort: radial-tangential with OpenCV's fifth coefficient k3", "[vision]") {
+  CameraIntrinsics cam;
+  cam.dist = {-0.28, 0.07, 2e-4, 1.8e-5, 0.015};
+  const cv::Matx33d K(cam.fu, 0, cam.cu, 0, cam.fv, cam.cv, 0, 0, 1);
+  const cv::Mat D = (cv::Mat_<double>(1, 5) << cam.dist[0], cam.dist[1], cam.dist[2], cam.dist[3], cam.dist[4]);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> U(-0.6, 0.6);
+  std::vector<cv::Point3d> rays;
+  for (int i = 0; i < 300; ++i) rays.emplace_back(U(rng), U(rng) * 0.7, 1.0);
+  std::vector<cv::Point2d> px_cv;
+  cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, D, px_cv);
+  double worst_proj = 0, worst_roundtrip = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Eigen::Vector2d xy(rays[i].x, rays[i].y);
+    const Eigen::Vector2d p = cam.distort_project(xy);
+    worst_proj = std::max(worst_proj, std::hypot(px_cv[i].x - p.x(), px_cv[i].y - p.y()));
+    worst_roundtrip = std::max(worst_roundtrip, (cam.undistort(p) - xy).norm());
+  }
+  CHECK(worst_proj < 1e-6);
+  CHECK(worst_roundtrip < 1e-9);
+}
+
+TEST_CASE("distort_project: Jacobian matches numerical differentiation for both lens models", "[vision]") {
+  CameraIntrinsics radtan;
+  radtan.dist = {-0.28, 0.07, 2e-4, 1.8e-5, 0.015};
+  const CameraIntrinsics fisheye = fisheye_camera();
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> U(-1.2, 1.2);
+  for (const CameraIntrinsics* cam : {static_cast<const CameraIntrinsics*>(&radtan), &fisheye}) {
+    std::vector<Eigen::Vector2d> pts = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-10, -2e-10), Eigen::Vector2d(1e-5, 0)};
+    for (int i = 0; i < 100; ++i) pts.emplace_back(U(rng), U(rng) * 0.8);
+    for (const Eigen::Vector2d& xy : pts) {
+      Eigen::Matrix2d J, num;
+      cam->distort_project(xy, &J);
+      const double h = 1e-6;
+      for (int k = 0; k < 2; ++k) {
+        Eigen::Vector2d d = Eigen::Vector2d::Zero();
+        d(k) = h;
+        num.col(k) = (cam->distort_project(xy + d) - cam->distort_project(xy - d)) / (2 * h);
+      }
+      INFO((cam == &fisheye ? "fisheye" : "radtan") << " at " << xy.transpose());
+      CHECK((J - num).norm() < 1e-5 * std::max(1.0, num.norm()));
+    }
+  }
+}
+
 TEST_CASE("stereo rig: epipolar error and depth of true correspondences", "[vision]") {
   const test::SyntheticStereo scene;
   const StereoRig rig = StereoRig::from_calibration(scene.rig());

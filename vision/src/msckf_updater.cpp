@@ -22,6 +22,8 @@ StereoRigModel stereo_rig_from(const RigCalibration& rig) {
   m.T_IC1 = T_IB * rig.cam1->T_BS;
   m.fu0 = rig.cam0->camera->fu;
   m.fu1 = rig.cam1->camera->fu;
+  m.cam0 = *rig.cam0->camera;
+  m.cam1 = *rig.cam1->camera;
   m.time_offset_s = ns_to_sec(rig.cam0->time_offset_ns - rig.imu0.time_offset_ns);
   return m;
 }
@@ -70,7 +72,14 @@ bool MsckfUpdater::linearize(const filter::Filter& f, const std::vector<MsckfObs
   out->H_x.setZero(rows, cols);
   out->H_f.setZero(rows, 3);
   out->r.setZero(rows);
-  const double scale1 = rig_.fu1 / rig_.fu0;  // whitens cam1 rows to cam0's noise
+  // Whitening of an observation's rows to the pixel noise over cam0's focal length (StereoRigModel).
+  const auto whitening = [&](int cam, const Eigen::Vector2d& xy) -> Eigen::Matrix2d {
+    const std::optional<CameraIntrinsics>& K = cam == 0 ? rig_.cam0 : rig_.cam1;
+    if (!K) return Eigen::Matrix2d::Identity() * ((cam == 0 ? rig_.fu0 : rig_.fu1) / rig_.fu0);
+    Eigen::Matrix2d J;
+    K->distort_project(xy, &J);
+    return J / rig_.fu0;
+  };
   int row = 0;
   for (int i = 0; i < nc; ++i) {
     const MsckfObservation& o = obs[i];
@@ -83,13 +92,13 @@ bool MsckfUpdater::linearize(const filter::Filter& f, const std::vector<MsckfObs
       const Vec3 p_C = T.R.transpose() * (p_I - T.p);
       const Vec3 p_C_lin = T.R.transpose() * (p_I_lin - T.p);
       if (p_C.z() < 1e-3 || p_C_lin.z() < 1e-3) return false;
-      const double s = cam == 0 ? 1.0 : scale1;
       const Eigen::Vector2d& z = cam == 0 ? o.xy_left : o.xy_right;
-      out->r.segment<2>(row) = s * (z - p_C.head<2>() / p_C.z());
+      const Eigen::Matrix2d W = whitening(cam, z);
+      out->r.segment<2>(row) = W * (z - p_C.head<2>() / p_C.z());
       const double iz = 1.0 / p_C_lin.z();
       Eigen::Matrix<double, 2, 3> d_z_d_pC;
       d_z_d_pC << iz, 0.0, -p_C_lin.x() * iz * iz, 0.0, iz, -p_C_lin.y() * iz * iz;
-      d_z_d_pC *= s;
+      d_z_d_pC = W * d_z_d_pC;
       const Eigen::Matrix<double, 2, 3> d_z_d_pI = d_z_d_pC * T.R.transpose();
       // p_I = R_WI^T (p_F - p_I): with R_WI = Exp(dtheta) R̂, d p_I / d dtheta = R̂^T [p_F - p_I]x.
       out->H_x.block<2, 3>(row, 6 * i) = d_z_d_pI * T_lin.R.transpose() * skew(p_FinW - T_lin.p);

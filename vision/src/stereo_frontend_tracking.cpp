@@ -130,9 +130,11 @@ void StereoFrontend::track_temporal(const Eigen::Matrix3d& R_prev_cur, FrameTrac
       ++out->num_rejected;
       continue;
     }
+    const Eigen::Vector2d xy = undistort(cam, pts_b_[i]);
+    if (!xy.allFinite()) continue;  // a pixel the lens model cannot map to a ray in front: lost
     src_index_.push_back(static_cast<int>(i));
     xy_prev_.push_back(prev_.xy[i]);
-    xy_cur_.push_back(undistort(cam, pts_b_[i]));
+    xy_cur_.push_back(xy);
   }
   timings_.temporal_ms = ms_since(t0);
 
@@ -196,9 +198,14 @@ int StereoFrontend::prune_and_detect() {
     img = &detect_img_;
   }
   grid_.detect(*img, cur_.px, p_.max_features - static_cast<int>(w), &new_pts_);
-  for (const cv::Point2f& q : new_pts_)
-    cur_.push(next_id_++, q, undistort(cam, q), 1, false, q, kNaN);
-  return static_cast<int>(new_pts_.size());
+  int added = 0;
+  for (const cv::Point2f& q : new_pts_) {
+    const Eigen::Vector2d xy = undistort(cam, q);
+    if (!xy.allFinite()) continue;  // outside the lens model's field (a fisheye beyond 90 deg)
+    cur_.push(next_id_++, q, xy, 1, false, q, kNaN);
+    ++added;
+  }
+  return added;
 }
 
 double StereoFrontend::median_depth() {
@@ -261,6 +268,7 @@ void StereoFrontend::match_stereo() {
       return false;
     if (p_.stereo_fb_check && (!status_back_[i] || dist2(pts_c_[i], cur_.px[i]) > fb2)) return false;
     const Eigen::Vector2d xy1 = undistort(cam1, pts_b_[i]);
+    if (!xy1.allFinite()) return false;
     if (rig_.epipolar_error_px(cur_.xy[i], xy1) > p_.stereo_epipolar_px) return false;
     const double d = rig_.stereo_depth(cur_.xy[i], xy1);
     if (!(d >= p_.stereo_min_depth_m && d <= p_.stereo_max_depth_m)) return false;

@@ -10,19 +10,29 @@
 
 namespace viso {
 
-// Pinhole camera with radial-tangential (plumb-bob) distortion, as in EuRoC / Kalibr.
+// The lens distortion models of Kalibr's pinhole camera (EuRoC sensor.yaml `distortion_model`):
+// radial-tangential (OpenCV's plumb-bob: radius r of the normalised point, r' = r (1 + k1 r^2 +
+// k2 r^4 + k3 r^6) plus the tangential p1, p2 terms) and equidistant (Kannala-Brandt, OpenCV's
+// cv::fisheye: the angle theta = atan(r) off the axis, theta_d = theta (1 + k1 theta^2 +
+// k2 theta^4 + k3 theta^6 + k4 theta^8), the point moved to radius theta_d).
+enum class DistortionModel { kRadTan, kEquidistant };
+
+// Pinhole camera with radial-tangential or equidistant distortion, as in EuRoC / Kalibr.
 struct CameraIntrinsics {
   int width = 752;
   int height = 480;
   double fu = 458.654, fv = 457.296, cu = 367.215, cv = 248.375;  // px
-  std::array<double, 4> dist = {0.0, 0.0, 0.0, 0.0};             // k1, k2, p1, p2
+  DistortionModel model = DistortionModel::kRadTan;
+  // radial-tangential: k1, k2, p1, p2, k3 (OpenCV's order); equidistant: k1, k2, k3, k4 (the fifth unused).
+  std::array<double, 5> dist = {0.0, 0.0, 0.0, 0.0, 0.0};
 
   // Normalised undistorted coordinates -> distorted pixel. Optionally d(px)/d(normalised).
   Eigen::Vector2d distort_project(const Eigen::Vector2d& xy_n,
                                   Eigen::Matrix2d* d_px_d_xyn = nullptr) const;
   // Camera-frame point -> distorted pixel; false when behind the camera (z <= 1e-6).
   bool project(const Eigen::Vector3d& p_C, Eigen::Vector2d* px) const;
-  // Distorted pixel -> normalised undistorted coordinates (iterative inversion).
+  // Distorted pixel -> normalised undistorted coordinates (iterative inversion). Equidistant:
+  // a pixel whose ray is 90 deg or more off the axis has no normalised coordinates (NaN).
   Eigen::Vector2d undistort(const Eigen::Vector2d& px) const;
   bool in_image(const Eigen::Vector2d& px, double border = 0.0) const {
     return px.x() >= border && px.y() >= border && px.x() <= width - 1 - border &&

@@ -90,7 +90,8 @@ struct CameraParams {
   double time_offset_s = 0.0;      // t_imu = t_cam + offset (capture happens at t_cam + offset)
   int width = 752, height = 480;
   double fu = 420.0, fv = 420.0, cu = 376.0, cv = 240.0;  // px (about 83 x 60 deg)
-  std::vector<double> distortion = {-0.12, 0.02, 0.0004, -0.0003};  // k1 k2 p1 p2
+  std::string distortion_model = "radial-tangential";  // or "equidistant" (a fisheye lens)
+  std::vector<double> distortion = {-0.12, 0.02, 0.0004, -0.0003};  // k1 k2 p1 p2 [k3]; equidistant k1 k2 k3 k4
   double baseline_m = 0.12;
   std::vector<double> cam0_position_m = {0.22, 0.06, 0.05};  // in the body (x fwd, y left, z up)
   double tilt_down_deg = 20.0;  // optical axis below the body's forward axis
@@ -107,7 +108,8 @@ struct CameraParams {
     v("fv", fv, "px");
     v("cu", cu, "px");
     v("cv", cv, "px");
-    v("distortion", distortion, "radial-tangential k1 k2 p1 p2");
+    v("distortion_model", distortion_model, "lens model: radial-tangential or equidistant (Kannala-Brandt fisheye)");
+    v("distortion", distortion, "radial-tangential k1 k2 p1 p2 [k3], or equidistant k1 k2 k3 k4");
     v("baseline_m", baseline_m, "stereo baseline along cam0's x, m");
     v("cam0_position_m", cam0_position_m, "cam0 centre in the body frame, m");
     v("tilt_down_deg", tilt_down_deg, "optical axis tilt below forward, deg");

@@ -17,6 +17,7 @@
 // and the scale with it (measured: +2.6 % baseline, +2.5 % scale on a 60 s tank run).
 #include <Eigen/Core>
 #include <unordered_map>
+#include <optional>
 #include <vector>
 
 #include "viso/core/calibration.h"
@@ -77,6 +78,11 @@ struct StereoRigModel {
   Pose T_IC0, T_IC1;            // body <- camera
   double fu0 = 458.0, fu1 = 458.0;  // focal lengths, px (noise conversion)
   double time_offset_s = 0.0;   // initial t_d (t_imu = t_cam + t_d)
+  // The lens models, when known. The pixel noise is isotropic in the distorted image, so an
+  // observation's rows in normalised coordinates are whitened with the lens's Jacobian there,
+  // W = d(px)/d(xy) / fu0: a fisheye stretches the normalised noise by 1 / cos^2(theta) radially
+  // at theta off the axis. Without them the rows are scaled by fu / fu0 (a distortion-free lens).
+  std::optional<CameraIntrinsics> cam0, cam1;
 };
 
 // The rig from a sequence's sensor.yaml files: T_IC = T_BI^-1 T_BC (body B, IMU I = imu0), focal
