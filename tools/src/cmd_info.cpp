@@ -79,6 +79,11 @@ int run_info(const std::string& seq) {
     const auto& K = *rig.cam0->camera;
     std::printf("cameras: %dx%d, fu %.2f fv %.2f cu %.2f cv %.2f, %s\n", K.width, K.height, K.fu, K.fv, K.cu,
                 K.cv, rig.cam1 ? "stereo (cam0 + cam1)" : "monocular (cam0)");
+    if (K.model == DistortionModel::kEquidistant)
+      std::printf("         lens equidistant, k1 k2 k3 k4 [%g, %g, %g, %g]\n", K.dist[0], K.dist[1], K.dist[2], K.dist[3]);
+    else
+      std::printf("         lens radial-tangential, k1 k2 p1 p2 k3 [%g, %g, %g, %g, %g]\n", K.dist[0], K.dist[1], K.dist[2],
+                  K.dist[3], K.dist[4]);
     if (rig.cam1) std::printf("         baseline %.4f m\n", (rig.cam0->T_BS.inverse() * rig.cam1->T_BS).p.norm());
   }
   const auto& gt = reader.ground_truth();
