@@ -98,8 +98,9 @@ vision_health:  # when the vision is declared lost
   window_frames: 20  # frames over which the rejected share is measured
   max_rejected_ratio: 0.1  # a higher share of rejected features makes a frame weak
   min_candidates: 20  # candidate features the window needs before the share is judged
-  min_tracked: 15  # a frame with fewer tracked features is weak
+  min_tracked: 15  # a frame with fewer stereo features tracked from the previous frame is weak
   lost_after_frames: 10  # weak frames in a row before vision is declared lost
+  regain_after_frames: 5  # good frames in a row before lost vision is declared regained
 init_camera:  # the camera's check on the static initialiser's still windows
   enabled: true  # the camera's feature motion can refuse a still window of the initialiser
   max_median_px: 2  # median feature motion over the still window above which the camera is moving, px

@@ -97,6 +97,47 @@ TEST_CASE("VIO through a fisheye (equidistant) lens tracks the ground truth", "[
   CHECK(r.accuracy->nees->mean_pos < 30.0);
 }
 
+TEST_CASE("VIO through a blackout: the report says when the vision was lost and when it came back", "[pipeline]") {
+  // The camera goes black from 4 to 7 s. Vision must be reported lost within a second of the
+  // start (lost_after_frames weak frames, 0.5 s at 20 Hz), not regained before the light is back,
+  // and regained within a second after it.
+  const fs::path seq = process_dir() / "seq_blackout";
+  viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+  c.duration_s = 10.0;
+  c.seed = 13;
+  c.water.blackout_s = {4.0, 7.0};
+  viso::sim::simulate_sequence(c, seq.string());
+  viso::RunOptions o;
+  o.sequence = seq.string();
+  o.out_dir = (process_dir() / "vio_blackout").string();
+  o.config.run.mode = "vio";
+  o.config.run.build_map = false;
+  o.plots = false;
+  const viso::RunResult r = viso::run_sequence(o);
+  REQUIRE(r.accuracy);
+  std::vector<std::pair<double, bool>> events;  // (t_s, lost)
+  std::string all;
+  for (const std::string& w : r.warnings) {
+    all += w + "; ";
+    const bool lost = w.find("vision lost") != std::string::npos, back = w.find("vision regained") != std::string::npos;
+    if (!lost && !back) continue;
+    const double t = std::stod(w.substr(w.find("t = ") + 4));
+    events.emplace_back(t, lost);
+  }
+  INFO("warnings: " << all);
+  REQUIRE(events.size() >= 2);
+  CHECK(events.front().second);
+  const double start_s = viso::ns_to_sec(c.start_time_ns);  // the first IMU sample
+  CHECK(events.front().first - start_s > 4.0);
+  CHECK(events.front().first - start_s < 5.0);
+  CHECK_FALSE(events[1].second);
+  CHECK(events[1].first - start_s > 7.0);
+  CHECK(events[1].first - start_s < 8.0);
+  CHECK(events.size() == 2);
+  // Through 3 s without vision the IMU carries the pose; the run stays bounded.
+  CHECK(r.accuracy->ate.trans.rmse < 0.15);
+}
+
 TEST_CASE("SIO and VISO on the same sequence, with the map", "[pipeline]") {
   const viso::RunResult sio = run_mode("sio");
   REQUIRE(sio.accuracy);

@@ -39,9 +39,15 @@ Eigen::Matrix3d VisualPipeline::rotation_prior(const filter::Filter& f, TimeNs t
 }
 
 void VisualPipeline::update_health(TimeNs t_ns) {
-  // Tracking health: features seen in both cameras, and the share of rejected MSCKF features.
+  // Tracking health: features seen in both cameras and tracked from the previous frame, and the
+  // share of rejected MSCKF features.
   int stereo_tracked = 0;
-  for (const auto& o : tracks_.observations) stereo_tracked += o.has_right ? 1 : 0;
+  cur_ids_.clear();
+  for (const auto& o : tracks_.observations) {
+    cur_ids_.insert(o.id);
+    stereo_tracked += o.has_right && prev_ids_.count(o.id) ? 1 : 0;
+  }
+  prev_ids_.swap(cur_ids_);
   const auto& s = msckf_.stats();
   const long long rejected = s.gated_out + s.failed;
   window_.emplace_back(s.measurements - prev_meas_, rejected - prev_rejected_);
@@ -57,13 +63,15 @@ void VisualPipeline::update_health(TimeNs t_ns) {
   if (stereo_tracked < health_.min_tracked || inconsistent) {
     ++weak_run_;
     ++weak_frames_total_;
+    good_run_ = 0;
     if (!lost_ && weak_run_ >= health_.lost_after_frames) {
       lost_ = true;
       events_.push_back({t_ns, true, inconsistent});
     }
   } else {
     weak_run_ = 0;
-    if (lost_) {
+    ++good_run_;
+    if (lost_ && good_run_ >= std::max(1, health_.regain_after_frames)) {
       lost_ = false;
       events_.push_back({t_ns, false, false});
     }

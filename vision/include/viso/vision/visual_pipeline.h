@@ -4,6 +4,7 @@
 // It also watches the tracking quality and says when the vision is lost (dark, turbid, blackout)
 // so that a run never degrades silently.
 #include <deque>
+#include <unordered_set>
 #include <string>
 #include <utility>
 
@@ -18,8 +19,17 @@
 namespace viso::vision {
 
 struct VisionHealthParams {
-  int min_tracked = 15;       // fewer stereo-tracked features than this: the frame is "weak"
+  // Fewer stereo features than this that were also tracked from the previous frame: the frame is
+  // "weak". Corners detected in this frame do not count: in a covered or blacked-out image CLAHE
+  // lifts the sensor noise into corners that pass the stereo check by chance, but noise does not
+  // track from one frame to the next.
+  int min_tracked = 15;
   int lost_after_frames = 10; // this many weak frames in a row: vision lost
+  // and this many good frames in a row, once lost, before it is regained. In a blacked-out
+  // image CLAHE lifts the sensor noise into corners that track for a frame or two, and the
+  // window's share of rejected features is not judged while it holds few candidates: without the
+  // hysteresis the report said "regained" in the middle of a blackout.
+  int regain_after_frames = 5;
   // Consistency: over the last window_frames frames, the share of the MSCKF's candidate features
   // that failed triangulation or the chi-square gate. Many features tracked but most of them
   // disagreeing with the filter (lamp-lit particles, drifting tracks, a diverging state) is
@@ -32,8 +42,9 @@ struct VisionHealthParams {
     v("window_frames", window_frames, "frames over which the rejected share is measured");
     v("max_rejected_ratio", max_rejected_ratio, "a higher share of rejected features makes a frame weak");
     v("min_candidates", min_candidates, "candidate features the window needs before the share is judged");
-    v("min_tracked", min_tracked, "a frame with fewer tracked features is weak");
+    v("min_tracked", min_tracked, "a frame with fewer stereo features tracked from the previous frame is weak");
     v("lost_after_frames", lost_after_frames, "weak frames in a row before vision is declared lost");
+    v("regain_after_frames", regain_after_frames, "good frames in a row before lost vision is declared regained");
   }
 };
 
@@ -82,6 +93,8 @@ class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
   TimingStats frontend_ms_, update_ms_;
   TimingStats fe_preprocess_ms_, fe_temporal_ms_, fe_detect_ms_, fe_stereo_ms_;
   int weak_run_ = 0;
+  int good_run_ = 0;  // good frames in a row (for regain_after_frames)
+  std::unordered_set<std::uint64_t> prev_ids_, cur_ids_;  // features of the previous / this frame
   long long weak_frames_total_ = 0;
   bool lost_ = false;
   std::vector<VisionEvent> events_;
