@@ -100,7 +100,8 @@ TEST_CASE("VIO through a fisheye (equidistant) lens tracks the ground truth", "[
 TEST_CASE("VIO through a blackout: the report says when the vision was lost and when it came back", "[pipeline]") {
   // The camera goes black from 4 to 7 s. Vision must be reported lost within a second of the
   // start (lost_after_frames weak frames, 0.5 s at 20 Hz), not regained before the light is back,
-  // and regained within a second after it.
+  // and regained within 2 s after it (after 3 s on the IMU alone the first tracks disagree with
+  // the state, and the window of rejected features takes up to a second to clear).
   const fs::path seq = process_dir() / "seq_blackout";
   viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
   c.duration_s = 10.0;
@@ -132,7 +133,7 @@ TEST_CASE("VIO through a blackout: the report says when the vision was lost and 
   CHECK(events.front().first - start_s < 5.0);
   CHECK_FALSE(events[1].second);
   CHECK(events[1].first - start_s > 7.0);
-  CHECK(events[1].first - start_s < 8.0);
+  CHECK(events[1].first - start_s < 9.0);  // tracks restart at once; the rejected share then settles
   CHECK(events.size() == 2);
   // Through 3 s without vision the IMU carries the pose; the run stays bounded.
   CHECK(r.accuracy->ate.trans.rmse < 0.15);

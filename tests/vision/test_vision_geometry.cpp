@@ -148,11 +148,15 @@ TEST_CASE("stereo rig: epipolar error and depth of true correspondences", "[visi
     const Eigen::Vector2d xy0 = P.head<2>() / P.z(), xy1 = p_C1.head<2>() / p_C1.z();
     CHECK(rig.epipolar_error_px(xy0, xy1) < 1e-9);
     CHECK(rig.stereo_depth(xy0, xy1) == Approx(P.z()).epsilon(1e-9));
-    // 2 px off the line, perpendicular to it, is 2 px of epipolar error.
+    // 2 px off the line in the distorted image, perpendicular to the line's image there, is 2 px of
+    // epipolar error (to first order: the line's image is curved by the lens).
     const Eigen::Vector3d l = (skew(rig.T_C1C0().p) * rig.T_C1C0().R) * xy0.homogeneous();
     const Eigen::Vector2d nrm = l.head<2>().normalized();
-    CHECK(rig.epipolar_error_px(xy0, xy1 + nrm * 2.0 / (0.5 * (rig.cam1().fu + rig.cam1().fv))) ==
-          Approx(2.0).epsilon(1e-6));
+    Eigen::Matrix2d J;
+    const Eigen::Vector2d px1 = rig.cam1().distort_project(xy1, &J);
+    const Eigen::Vector2d m = J.transpose().inverse() * nrm;  // the image line's normal
+    const Eigen::Vector2d xy1_off = rig.cam1().undistort(px1 + 2.0 * m.normalized());
+    CHECK(rig.epipolar_error_px(xy0, xy1_off) == Approx(2.0).epsilon(1e-2));
   }
   RigCalibration bad = scene.rig();
   bad.cam1.reset();

@@ -1,5 +1,6 @@
 #include "viso/vision/stereo_rig.h"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <limits>
 
@@ -25,7 +26,16 @@ double StereoRig::epipolar_error_px(const Eigen::Vector2d& xy0, const Eigen::Vec
   const Eigen::Vector3d l = E_ * xy0.homogeneous();
   const double n = std::hypot(l.x(), l.y());
   if (n < 1e-12) return 0.0;  // xy0 on the baseline: every xy1 is on its (degenerate) line
-  return std::abs(xy1.homogeneous().dot(l)) / n * 0.5 * (cam1_.fu + cam1_.fv);
+  const double d_n = std::abs(xy1.homogeneous().dot(l)) / n;  // in normalised coordinates
+  // In cam1's pixels: near xy1 the lens maps the line, to first order, by its Jacobian J there; the
+  // image line's normal is J^-T n (n the line's unit normal), and a normalised distance d_n is
+  // d_n / |J^-T n| pixels (d_n f for a distortion-free lens, up to 4x that at a fisheye's edge).
+  Eigen::Matrix2d J;
+  cam1_.distort_project(xy1, &J);
+  const Eigen::Vector2d m = J.transpose().partialPivLu().solve(Eigen::Vector2d(l.x() / n, l.y() / n));
+  const double s = m.norm();
+  if (!(s > 0.0) || !std::isfinite(s)) return d_n * 0.5 * (cam1_.fu + cam1_.fv);
+  return d_n / s;
 }
 
 double StereoRig::stereo_depth(const Eigen::Vector2d& xy0, const Eigen::Vector2d& xy1) const {

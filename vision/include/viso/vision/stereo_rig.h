@@ -23,7 +23,8 @@ class StereoRig {
   const Pose& T_BC0() const { return T_BC0_; }
 
   // Distance, in cam1 pixels, of xy1 from the epipolar line of xy0 (both normalised
-  // undistorted): line l = E [xy0; 1] with E = [p_C0inC1]x R_C1C0.
+  // undistorted): line l = E [xy0; 1] with E = [p_C0inC1]x R_C1C0, its normalised distance carried
+  // into the distorted image by cam1's lens Jacobian at xy1.
   double epipolar_error_px(const Eigen::Vector2d& xy0, const Eigen::Vector2d& xy1) const;
   // Depth (z in cam0, m) of the point seen at xy0 / xy1, least squares on
   // [xy1;1] x (d R_C1C0 [xy0;1] + p_C0inC1) = 0; NaN when the rays are parallel.
