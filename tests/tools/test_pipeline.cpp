@@ -39,14 +39,18 @@ const std::string& short_sequence() {
   return dir;
 }
 
-viso::RunResult run_mode(const std::string& mode, bool build_map, const std::string& out_name) {
+// Runs `mode` on the sequence folder seq, writing to process_dir() / out_name (no plots).
+viso::RunResult run_on(const std::string& seq, const std::string& mode, bool build_map, const std::string& out_name) {
   viso::RunOptions o;
-  o.sequence = short_sequence();
+  o.sequence = seq;
   o.out_dir = (process_dir() / out_name).string();
   o.config.run.mode = mode;
   o.config.run.build_map = build_map;
   o.plots = false;
   return viso::run_sequence(o);
+}
+viso::RunResult run_mode(const std::string& mode, bool build_map, const std::string& out_name) {
+  return run_on(short_sequence(), mode, build_map, out_name);
 }
 viso::RunResult run_mode(const std::string& mode) { return run_mode(mode, mode == "viso", mode); }
 
@@ -81,13 +85,7 @@ TEST_CASE("VIO through a fisheye (equidistant) lens tracks the ground truth", "[
   c.camera.distortion_model = "equidistant";
   c.camera.distortion = {-0.013, 0.002, -0.0005, 0.0001};
   viso::sim::simulate_sequence(c, seq.string());
-  viso::RunOptions o;
-  o.sequence = seq.string();
-  o.out_dir = (process_dir() / "vio_fisheye").string();
-  o.config.run.mode = "vio";
-  o.config.run.build_map = false;
-  o.plots = false;
-  const viso::RunResult r = viso::run_sequence(o);
+  const viso::RunResult r = run_on(seq.string(), "vio", false, "vio_fisheye");
   REQUIRE(r.accuracy);
   INFO("VIO fisheye: " << r.accuracy->ate.trans.rmse << " m, " << r.accuracy->ate.rot.rmse << " deg over " << r.path_length_m << " m");
   CHECK(r.path_length_m > 1.0);
@@ -108,13 +106,7 @@ TEST_CASE("VIO through a blackout: the report says when the vision was lost and 
   c.seed = 13;
   c.water.blackout_s = {4.0, 7.0};
   viso::sim::simulate_sequence(c, seq.string());
-  viso::RunOptions o;
-  o.sequence = seq.string();
-  o.out_dir = (process_dir() / "vio_blackout").string();
-  o.config.run.mode = "vio";
-  o.config.run.build_map = false;
-  o.plots = false;
-  const viso::RunResult r = viso::run_sequence(o);
+  const viso::RunResult r = run_on(seq.string(), "vio", false, "vio_blackout");
   REQUIRE(r.accuracy);
   std::vector<std::pair<double, bool>> events;  // (t_s, lost)
   std::string all;

@@ -8,7 +8,6 @@
 #include <numeric>
 
 #include "viso/core/csv.h"
-
 #include "viso/core/timing.h"
 
 namespace viso::vision {
@@ -159,9 +158,10 @@ void StereoFrontend::process(const StereoFrame& frame, const Eigen::Matrix3d& R_
     o.has_right = cur_.has_right[i] != 0;
     if (o.has_right) o.xy_right = cur_.xy_right[i];
     o.px_left = Eigen::Vector2f(cur_.px[i].x, cur_.px[i].y);
+    o.age = cur_.age[i];
     out->observations.push_back(o);
     db_.add(frame.t_ns, o);
-    if (cur_.age[i] > 1) ++out->num_tracked;
+    if (o.age > 1) ++out->num_tracked;
   }
   // Tracks of the previous frame (or ended by reset()) absent from this one ended here.
   pending_lost_.insert(pending_lost_.end(), prev_.id.begin(), prev_.id.end());

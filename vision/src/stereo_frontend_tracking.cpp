@@ -5,9 +5,8 @@
 #include <limits>
 #include <numeric>
 
-#include "viso/vision/stereo_frontend.h"
-
 #include "viso/core/timing.h"
+#include "viso/vision/stereo_frontend.h"
 
 namespace viso::vision {
 namespace {

@@ -42,12 +42,7 @@ void VisualPipeline::update_health(TimeNs t_ns) {
   // Tracking health: features seen in both cameras and tracked from the previous frame, and the
   // share of rejected MSCKF features.
   int stereo_tracked = 0;
-  cur_ids_.clear();
-  for (const auto& o : tracks_.observations) {
-    cur_ids_.insert(o.id);
-    stereo_tracked += o.has_right && prev_ids_.count(o.id) ? 1 : 0;
-  }
-  prev_ids_.swap(cur_ids_);
+  for (const auto& o : tracks_.observations) stereo_tracked += o.has_right && o.age > 1 ? 1 : 0;
   const auto& s = msckf_.stats();
   const long long rejected = s.gated_out + s.failed;
   window_.emplace_back(s.measurements - prev_meas_, rejected - prev_rejected_);

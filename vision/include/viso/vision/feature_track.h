@@ -16,6 +16,7 @@ struct FeatureObservation {
   bool has_right = false;
   Eigen::Vector2d xy_right = Eigen::Vector2d::Zero();  // cam1, normalised undistorted
   Eigen::Vector2f px_left = Eigen::Vector2f::Zero();   // cam0 distorted pixel (for maps, plots)
+  int age = 1;  // frames the feature has been tracked, this one included (1: detected in this frame)
 };
 
 // Output of the front-end for one stereo frame.

@@ -4,7 +4,6 @@
 // It also watches the tracking quality and says when the vision is lost (dark, turbid, blackout)
 // so that a run never degrades silently.
 #include <deque>
-#include <unordered_set>
 #include <string>
 #include <utility>
 
@@ -94,7 +93,6 @@ class VisualPipeline : public filter::UpdaterFor<StereoFrame> {
   TimingStats fe_preprocess_ms_, fe_temporal_ms_, fe_detect_ms_, fe_stereo_ms_;
   int weak_run_ = 0;
   int good_run_ = 0;  // good frames in a row (for regain_after_frames)
-  std::unordered_set<std::uint64_t> prev_ids_, cur_ids_;  // features of the previous / this frame
   long long weak_frames_total_ = 0;
   bool lost_ = false;
   std::vector<VisionEvent> events_;
