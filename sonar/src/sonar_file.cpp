@@ -19,6 +19,7 @@ namespace wl = waterlinked::sonar::protocol;
 constexpr std::size_t kHeaderBytes = 8;        // identifier + length
 constexpr std::size_t kMinPacketBytes = 12;    // identifier + length + CRC, empty payload
 constexpr std::size_t kMaxPacketBytes = 65507;  // one UDP datagram (DATASET.md)
+constexpr std::size_t kMaxUnpackedBytes = 64u << 20;  // snappy expands at most ~21x: 1.4 MB per datagram
 constexpr double kDegToRad = M_PI / 180.0;
 
 std::uint32_t read_u32_le(const unsigned char* b) {
@@ -172,8 +173,10 @@ SonarRecording parse_sonar_recording(const std::string& s, const std::string& so
     off += len;
     bool ok = false;
     if (s[packet_off + 3] == '2') {
-      ok = snappy::Uncompress(payload, payload_len, &decompressed) &&
-           packet.ParseFromString(decompressed);
+      // The stated length first: a packet that claims gigabytes is refused before the allocation.
+      std::size_t unpacked_len = 0;
+      ok = snappy::GetUncompressedLength(payload, payload_len, &unpacked_len) && unpacked_len <= kMaxUnpackedBytes &&
+           snappy::Uncompress(payload, payload_len, &decompressed) && packet.ParseFromString(decompressed);
     } else {
       ok = packet.ParseFromArray(payload, static_cast<int>(payload_len));
     }

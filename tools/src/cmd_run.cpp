@@ -72,7 +72,9 @@ void register_run(CLI::App& app, ExitCode& rc) {
       const RunResult r = run_sequence(o, [&bar](double f, const std::string& s) { bar.update(f, s); });
       bar.finish();
       print_summary(r, a->out);
-      rc.value = 0;
+      // A run without a single pose has failed, whatever it wrote: scripts must see it.
+      if (r.poses == 0) std::cerr << "viso run: no poses estimated (" << r.init_status << ")\n";
+      rc.value = r.poses > 0 ? 0 : 2;
     } catch (const std::exception& e) {
       std::cerr << "viso run: " << e.what() << "\n";
       rc.value = 1;
