@@ -294,6 +294,19 @@ void decode_image(const std::string& path, GreyMode mode, cv::Mat* image, cv::Ma
   }
 }
 
+// Why a decoded image cannot go to the front-end of `cam` (its sensor.yaml), or "": 8-bit grey,
+// BGR or BGRA at the calibrated resolution.
+std::string image_problem(const cv::Mat& img, const std::optional<SensorInfo>& cam) {
+  if (img.empty()) return "";
+  if (img.depth() != CV_8U || (img.channels() != 1 && img.channels() != 3 && img.channels() != 4))
+    return "image is not 8-bit grey or colour (" + std::to_string(8 * img.elemSize1()) + "-bit, " +
+           std::to_string(img.channels()) + " channels)";
+  if (cam && cam->camera && (img.cols != cam->camera->width || img.rows != cam->camera->height))
+    return "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but the calibration says " +
+           std::to_string(cam->camera->width) + "x" + std::to_string(cam->camera->height);
+  return "";
+}
+
 // The two images of a stereo row, decoded.
 struct DecodedPair {
   cv::Mat left, right, left_grey, right_grey;
@@ -411,6 +424,15 @@ bool DatasetReader::next_stereo(StereoFrame* f) {
       }
       if (f->left.empty() || (!f->right_path.empty() && f->right.empty())) {
         emit(warn_, (f->left.empty() ? f->left_path : f->right_path) + ": image unreadable; frame skipped");
+        ++c.skipped;
+        return false;
+      }
+      // One image of another size or format than its camera's is skipped like an unreadable one
+      // (the front-end would refuse it and stop the run).
+      const std::string bad_left = image_problem(f->left, rig_.cam0), bad_right = image_problem(f->right, rig_.cam1);
+      if (!bad_left.empty() || (!f->right_path.empty() && !bad_right.empty())) {
+        emit(warn_, (bad_left.empty() ? f->right_path + ": " + bad_right : f->left_path + ": " + bad_left) +
+                        "; frame skipped");
         ++c.skipped;
         return false;
       }

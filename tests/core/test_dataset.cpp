@@ -94,7 +94,7 @@ fs::path make_quirky_sequence() {
       const TimeNs t = t0 + 10000000LL + i * 50000000LL;
       csv << t << "," << t << ".png\n";
       if (i == 4 && std::string(cam) == "cam0") continue;  // row listed, file missing
-      cv::Mat img(48, 64, CV_8UC1, cv::Scalar(10 * i));
+      cv::Mat img(480, 752, CV_8UC1, cv::Scalar(10 * i));  // the calibration's resolution
       cv::imwrite((mav / cam / "data" / (std::to_string(t) + ".png")).string(), img);
     }
   }
@@ -163,8 +163,8 @@ TEST_CASE("the streaming reader merges all sensors in time order and skips bad r
       CHECK(std::isfinite(s->gyro_radps.y()));
     } else if (auto* f = std::get_if<StereoFrame>(&m)) {
       ++n_cam;
-      CHECK(f->left.rows == 48);
-      CHECK(f->right.cols == 64);
+      CHECK(f->left.rows == 480);
+      CHECK(f->right.cols == 752);
     } else if (auto* sc = std::get_if<SonarScan>(&m)) {
       ++n_sonar;
       sonar_points += sc->points_So_m.size();
@@ -257,6 +257,7 @@ TEST_CASE("the writer's folder reads back through the reader", "[dataset]") {
     w.write_sensor(viso_test::imu_sensor_info());
     SensorInfo c0;
     c0.name = "cam0", c0.sensor_type = "camera", c0.rate_hz = 20, c0.camera = CameraIntrinsics{};
+    c0.camera->width = c0.camera->height = 10;  // the images below
     SensorInfo c1 = c0;
     c1.name = "cam1";
     c1.T_BS.p = Vec3(0.1, 0, 0);
@@ -392,6 +393,9 @@ TEST_CASE("decoding ahead on worker threads gives the same measurements, warning
   std::sort(files.begin(), files.end());
   REQUIRE(files.size() == 10);
   write_text(files[6], "not a PNG");
+  // And one PNG of another size than the calibration's, and one of 16 bits.
+  cv::imwrite(files[7].string(), cv::Mat(240, 376, CV_8UC1, cv::Scalar(70)));
+  cv::imwrite(files[8].string(), cv::Mat(480, 752, CV_16UC1, cv::Scalar(20000)));
 
   struct Read {
     std::vector<std::string> items, warnings;
@@ -414,10 +418,16 @@ TEST_CASE("decoding ahead on worker threads gives the same measurements, warning
     return out;  // a reader destroyed mid-stream stops its worker
   };
   const Read inline_read = read_all(0, 1000);
-  CHECK(inline_read.cam_skipped == 2);  // the missing cam0 file and the unreadable cam1 file
-  bool unreadable = false;
-  for (const auto& w : inline_read.warnings) unreadable = unreadable || w.find("image unreadable") != std::string::npos;
-  CHECK(unreadable);
+  // The missing cam0 file, the unreadable, the small and the 16-bit cam1 files.
+  CHECK(inline_read.cam_skipped == 4);
+  auto warned = [&](const std::string& what) {
+    for (const auto& w : inline_read.warnings)
+      if (w.find(what) != std::string::npos) return true;
+    return false;
+  };
+  CHECK(warned(files[6].filename().string() + ": image unreadable; frame skipped"));
+  CHECK(warned(files[7].filename().string() + ": image is 376x240 but the calibration says 752x480; frame skipped"));
+  CHECK(warned(files[8].filename().string() + ": image is not 8-bit grey or colour (16-bit, 1 channels); frame skipped"));
   for (int threads : {1, 2, 3})
     for (int ahead : {1, 2, 16}) {
       const Read r = read_all(ahead, 1000, threads);
