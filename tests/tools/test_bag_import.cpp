@@ -41,6 +41,17 @@ sensor_msgs::Image mono_image(TimeNs t, int k) {
   return m;
 }
 
+// A colour camera's raw RGGB mosaic of one flat colour (B, G, R) = (30, 120, 210): R on even
+// rows' even columns, B on odd rows' odd columns, G elsewhere.
+sensor_msgs::Image bayer_image(TimeNs t) {
+  sensor_msgs::Image m = mono_image(t, 0);
+  m.encoding = "bayer_rggb8";
+  for (std::uint32_t y = 0; y < m.height; ++y)
+    for (std::uint32_t x = 0; x < m.width; ++x)
+      m.data[y * m.step + x] = (y % 2 == 0 && x % 2 == 0) ? 210 : (y % 2 == 1 && x % 2 == 1) ? 30 : 120;
+  return m;
+}
+
 // n points; every fourth one NaN (an organised cloud's missing return); intensity as uint8.
 sensor_msgs::PointCloud2 cloud(TimeNs t, int n) {
   sensor_msgs::PointCloud2 m;
@@ -98,7 +109,8 @@ TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults ar
     for (int k = 0; k < 40; ++k) {
       const TimeNs t = t0 + 50000000LL * k + 2000000LL;
       sensor_msgs::Image l = mono_image(t, k), r = mono_image(t + 1000000LL, k + 1);  // cam1 1 ms later
-      if (k == 10) l.encoding = "bayer_rggb8";                                         // unsupported
+      if (k == 10) l = bayer_image(t);                                                 // a colour camera's mosaic
+      if (k == 30) l.encoding = "yuv422";                                              // unsupported
       bag.write("/stereo/left/image_raw", ros_time(t), l);
       if (k != 20) bag.write("/stereo/right/image_raw", ros_time(t + 1000000LL), r);  // a dropped frame
     }
@@ -114,7 +126,11 @@ TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults ar
     info.name = s;
     info.sensor_type = std::string(s).rfind("cam", 0) == 0 ? "camera" : std::string(s) == "imu0" ? "imu" : "sonar3d";
     info.rate_hz = s[0] == 'i' ? 200.0 : s[0] == 'c' ? 20.0 : 5.0;
-    if (info.sensor_type == "camera") info.camera = CameraIntrinsics{};
+    if (info.sensor_type == "camera") {
+      info.camera = CameraIntrinsics{};
+      info.camera->width = 64;  // the bag's images
+      info.camera->height = 48;
+    }
     if (info.sensor_type == "imu") info.imu = ImuNoise{};
     if (info.sensor_type == "sonar3d") info.sonar = SonarGeometry{};
     fs::create_directories(fs::path(calib) / s);
@@ -136,7 +152,7 @@ TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults ar
   CHECK(r.topics[0].messages == 401);
   CHECK(r.topics[0].written == 399);
   CHECK(r.topics[0].skipped == 2);
-  // 40 left frames: frame 10's encoding is refused (its right frame is then alone), frame 20 has
+  // 40 left frames: frame 30's encoding is refused (its right frame is then alone), frame 20 has
   // no right frame: 38 pairs.
   CHECK(r.stereo_pairs == 38);
   CHECK(r.topics[1].skipped == 2);
@@ -148,7 +164,8 @@ TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults ar
   INFO(all);
   CHECK(all.find("/imu0 message 100: non-finite IMU sample, skipped") != std::string::npos);
   CHECK(all.find("/imu0 message 201: stamp") != std::string::npos);
-  CHECK(all.find("/stereo/left/image_raw message 10: unsupported image encoding 'bayer_rggb8'") != std::string::npos);
+  CHECK(all.find("/stereo/left/image_raw message 30: unsupported image encoding 'yuv422'") != std::string::npos);
+  CHECK(all.find("resolution") == std::string::npos);  // the calibration is of these images
   CHECK(all.find("has no partner") != std::string::npos);
 
   // Read back through the dataset reader.
@@ -171,6 +188,16 @@ TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults ar
       REQUIRE(f->left.rows == 48);
       REQUIRE(f->left.cols == 64);
       const int k = static_cast<int>((f->t_ns - t0 - 2000000LL) / 50000000LL);
+      if (k == 10) {
+        // The RGGB mosaic comes back demosaiced: the flat colour, in BGR order.
+        REQUIRE(f->left.channels() == 3);
+        const cv::Vec3b bgr = f->left.at<cv::Vec3b>(20, 31);
+        CHECK(bgr[0] == 30);
+        CHECK(bgr[1] == 120);
+        CHECK(bgr[2] == 210);
+        ++frames;
+        continue;
+      }
       // The mono8 image comes back pixel for pixel (as grey, or as three equal channels).
       const sensor_msgs::Image ref = mono_image(f->t_ns, k);
       cv::Mat l1;
@@ -191,6 +218,24 @@ TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults ar
   CHECK(frames == 38);
   CHECK(scans == 5);
   CHECK(first_frame == t0 + 2000000LL);
+
+  // A calibration of another camera mode (752x480) than the bag's 64x48 images: said at import,
+  // since `viso run` would skip every frame.
+  for (const char* s : {"cam0", "cam1"}) {
+    SensorInfo info = read_sensor_yaml((fs::path(calib) / s / "sensor.yaml").string(), s);
+    info.camera->width = 752;
+    info.camera->height = 480;
+    write_sensor_yaml((fs::path(calib) / s / "sensor.yaml").string(), info);
+  }
+  o.out_dir = tmp.dir + "/seq_other_mode";
+  const BagImportResult r2 = import_bag(o, {});
+  std::string all2;
+  for (const auto& w : r2.warnings) all2 += w + "\n";
+  INFO(all2);
+  CHECK(all2.find("cam0/sensor.yaml: resolution 752x480 but /stereo/left/image_raw's images are 64x48") !=
+        std::string::npos);
+  CHECK(all2.find("cam1/sensor.yaml: resolution 752x480 but /stereo/right/image_raw's images are 64x48") !=
+        std::string::npos);
 }
 
 TEST_CASE("import-bag: a file that is not a bag, and a topic that is not in it, are errors naming them", "[tools][bag]") {

@@ -23,6 +23,7 @@
 
 #include "viso/core/messages.h"
 #include "viso/core/pcd.h"
+#include "viso/core/sensor_yaml.h"
 #endif
 
 namespace viso {
@@ -71,8 +72,17 @@ bool image_to_mat(const sensor_msgs::Image& m, cv::Mat* out, std::string* why) {
   } else if (e == "rgba8") {
     type = CV_8UC4;
     code = cv::COLOR_RGBA2BGR;
+  } else if (e == "bayer_rggb8" || e == "bayer_bggr8" || e == "bayer_gbrg8" || e == "bayer_grbg8") {
+    // A colour camera's raw mosaic (ROS names its first two rows' pattern; OpenCV's codes name
+    // the 2x2 block one pixel down and right, so RGGB is OpenCV's BG): demosaiced to BGR.
+    type = CV_8UC1;
+    code = e == "bayer_rggb8"   ? cv::COLOR_BayerBG2BGR
+           : e == "bayer_bggr8" ? cv::COLOR_BayerRG2BGR
+           : e == "bayer_gbrg8" ? cv::COLOR_BayerGR2BGR
+                                : cv::COLOR_BayerGB2BGR;
   } else {
-    *why = "unsupported image encoding '" + e + "' (mono8, mono16, bgr8, rgb8, bgra8, rgba8)";
+    *why = "unsupported image encoding '" + e +
+           "' (mono8, mono16, bgr8, rgb8, bgra8, rgba8, bayer_rggb8, bayer_bggr8, bayer_gbrg8, bayer_grbg8)";
     return false;
   }
   const std::size_t elem = CV_ELEM_SIZE(type);
@@ -291,12 +301,14 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
     skip_named(c, "message " + std::to_string(index) + ": " + why);
   };
   const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
+  cv::Size image_size[2];  // of each camera's first written image
   auto write_image = [&](int cam, TimeNs t_ns, const cv::Mat& im) {
     const std::string name = std::to_string(t_ns) + ".png";
     const fs::path p = mav / (cam ? "cam1" : "cam0") / "data" / name;
     if (!cv::imwrite(p.string(), im, png)) throw InputError(p.string() + ": cannot write image");
     cam_csv[cam] << t_ns << ',' << name << '\n';
     ++res.topics[idx[cam ? cam1 : cam0]].written;
+    if (image_size[cam].empty()) image_size[cam] = im.size();
   };
   std::deque<PendingImage> pending[2];
   const TimeNs max_pair_ns = static_cast<TimeNs>(std::llround(o.max_pair_offset_s * 1e9));
@@ -439,6 +451,16 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
       }
     }
     if (!copied && !fs::exists(dst)) res.missing_sensor_yaml.push_back(dst.string());
+    // The calibration must be of these images: `viso run` skips every frame of another size.
+    const int cam = c.sensor == "cam0" ? 0 : c.sensor == "cam1" ? 1 : -1;
+    if (cam >= 0 && fs::exists(dst)) {
+      const SensorInfo info = read_sensor_yaml(dst.string(), c.sensor);
+      if (info.camera && (info.camera->width != image_size[cam].width || info.camera->height != image_size[cam].height))
+        res.warnings.push_back(dst.string() + ": resolution " + std::to_string(info.camera->width) + "x" +
+                               std::to_string(info.camera->height) + " but " + c.topic + "'s images are " +
+                               std::to_string(image_size[cam].width) + "x" + std::to_string(image_size[cam].height) +
+                               ": viso run will skip every frame (give the calibration of this camera mode)");
+    }
   }
   for (const std::string& m : res.missing_sensor_yaml)
     res.warnings.push_back(m + " is missing: a bag holds no calibration (give --calib DIR with <sensor>/sensor.yaml files)");
