@@ -10,7 +10,9 @@ function(viso_add_test name)
   target_link_libraries(${name} PRIVATE viso_catch_main ${T_LIBS})
   target_compile_definitions(${name} PRIVATE VISO_SHARED_DATA="${VISO_SHARED_DATA}"
                              VISO_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VISO_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" DISCOVERY_MODE PRE_TEST)
+  # --warn NoTests: a ctest entry that matches no case fails instead of passing silently (a ';'
+  # in a case name used to cut its ctest name short, so that case never ran).
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" DISCOVERY_MODE PRE_TEST EXTRA_ARGS --warn NoTests)
 endfunction()
 
 # One folder of tests per library; each owner writes its folder's CMakeLists.txt.

@@ -50,7 +50,7 @@ Mapper map_scene(int scans, int beams_w, int beams_h, std::mt19937* rng) {
 
 }  // namespace
 
-TEST_CASE("exports: map.ot opens in octomap-tools, PLYs in pcl-tools; renders look right", "[map][export]") {
+TEST_CASE("exports: map.ot opens in octomap-tools, PLYs in pcl-tools, renders look right", "[map][export]") {
   std::mt19937 rng(4);
   Mapper mapper = map_scene(10, 128, 48, &rng);
   const fs::path dir = fs::path(VISO_BINARY_DIR) / "test_map_export";

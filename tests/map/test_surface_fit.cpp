@@ -69,7 +69,7 @@ TEST_CASE("surface fit: a thick noisy plane collapses onto the true plane", "[ma
   CHECK(after < 0.005);
 }
 
-TEST_CASE("surface fit: a point on an edge or a blob is not moved; no fit with radius 0", "[map][surface_fit]") {
+TEST_CASE("surface fit: a point on an edge or a blob is not moved, and no fit with radius 0", "[map][surface_fit]") {
   const double res = 0.05;
   octomap::ColorOcTree keys(res);
   // Two perpendicular planes (a 90 degree edge along y at x = 0, z = 0) of voxel centres.

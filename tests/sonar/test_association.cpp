@@ -279,7 +279,7 @@ TEST_CASE("RANSAC refuses when there is no consensus", "[sonar][ransac]") {
   CHECK_FALSE(ransac_rigid(a, b, {}, RansacParams{}).ok);
 }
 
-TEST_CASE("keyframe policy: distance, rotation, overlap; window of K", "[sonar][keyframes]") {
+TEST_CASE("keyframe policy: distance, rotation, overlap, and a window of K", "[sonar][keyframes]") {
   KeyframeParams p;
   p.max_keyframes = 3;
   SonarKeyframes kfs(p);

@@ -86,7 +86,7 @@ sensor_msgs::PointCloud2 cloud(TimeNs t, int n) {
 
 }  // namespace
 
-TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back; faults are skipped and named", "[tools][bag]") {
+TEST_CASE("import-bag: IMU, stereo and sonar from a ROS bag read back, faults skipped and named", "[tools][bag]") {
   const viso_test::ScopedTempDir tmp("bag_import");
   const std::string bag_path = tmp.dir + "/rec.bag";
   const TimeNs t0 = 1403636579758555392LL;  // a EuRoC-like stamp

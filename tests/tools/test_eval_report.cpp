@@ -60,7 +60,7 @@ TEST_CASE("Table I: one row per method, two columns per sequence", "[eval][repor
   CHECK(a.methods[0].intervals.size() == 23);
 }
 
-TEST_CASE("viso eval writes report.md, report.json and plot data; plots when matplotlib is there",
+TEST_CASE("viso eval writes report.md, report.json and plot data, and plots when matplotlib is there",
           "[eval][report][cli]") {
   const fs::path out = temp_dir("eval_cli_v102");
   const int rc = run_viso_eval({"--ref", kEvo + "V102_groundtruth.csv", "--est", kEvo + "V102.txt", kEvo + "V102.txt",
