@@ -58,7 +58,8 @@ void transition(const ImuState& xk, const ImuState& xk1, const ImuSample& a, con
   constexpr int T = ImuBlock::kTheta, P = ImuBlock::kP, V = ImuBlock::kV, BG = ImuBlock::kBg,
                 BA = ImuBlock::kBa;
   // Rotation at fraction s of the interval, R(s dt) = Rk Exp(w s dt).
-  auto R_at = [&](double s) { return Rk * so3_exp(w * (s * dt)); };
+  // (A Mat3, not an Eigen product expression: that would refer to so3_exp's temporary.)
+  auto R_at = [&](double s) -> Mat3 { return Rk * so3_exp(w * (s * dt)); };
   // Bias-gyro error of the orientation at tau: dtheta(tau) = -Rk Jl(w tau) tau db_g.
   auto dth_dbg = [&](double s) { return Mat3(-Rk * so3_left_jacobian(w * (s * dt)) * (s * dt)); };
   Mat15& Phi = *Phi_out;
