@@ -43,6 +43,15 @@ if(VISO_NATIVE)
 endif()
 add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16)
 
+# A checking build: AddressSanitizer and UndefinedBehaviorSanitizer, any undefined behaviour fatal
+# (configure a separate folder with -DVISO_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo; the
+# whole ctest suite passes in it at about 7x the Release time).
+option(VISO_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(VISO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 option(VISO_BUILD_TESTS "Build the Catch2 tests" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
