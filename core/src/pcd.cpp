@@ -185,8 +185,9 @@ void read_pcd(const std::string& path, SonarScan* scan, int* dropped) {
   };
   const auto n_points = static_cast<std::size_t>(points);
   if (data_kind == "ascii") {
-    // A row holds at least one character and a separator per value.
-    const std::size_t most = left / (2 * tokens);
+    // A row holds at least one character and a separator per value (the last row may lack its
+    // newline).
+    const std::size_t most = (left + 1) / (2 * tokens);
     if (n_points > most)
       throw InputError(path + ": truncated: POINTS " + std::to_string(points) + " but " + std::to_string(left) +
                        " bytes of ascii data hold at most " + std::to_string(most) + " points");

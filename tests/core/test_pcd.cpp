@@ -70,6 +70,11 @@ TEST_CASE("PCD with a corrupt header or data is an error naming the file, withou
   CHECK_THROWS_WITH(read_pcd(p.string(), &s), Catch::Contains("viso_bad.pcd: truncated: POINTS 1000000000000"));
   write_file(p, std::string(kHead) + fields + "POINTS 5000000000\nDATA binary_compressed\n" + std::string(64, 'x'));
   CHECK_THROWS_AS(read_pcd(p.string(), &s), InputError);
+  // The shortest rows there are, the last one without its newline: read, not called truncated.
+  write_file(p, std::string(kHead) + fields + "POINTS 2\nDATA ascii\n1 2 3\n4 5 6");
+  read_pcd(p.string(), &s);
+  REQUIRE(s.points_So_m.size() == 2);
+  CHECK(s.points_So_m[1].z() == 6.0f);
   // A non-numeric ascii value is an error at its line, not a point at 0.
   write_file(p, std::string(kHead) + fields + "POINTS 2\nDATA ascii\n1 2 3\n1 abc 3\n");
   CHECK_THROWS_WITH(read_pcd(p.string(), &s), Catch::Contains("viso_bad.pcd:10: 'abc' is not a number"));
