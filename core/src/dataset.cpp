@@ -266,6 +266,16 @@ DatasetReader::StereoPaths DatasetReader::stereo_paths(size_t cam0_row) const {
   return p;
 }
 
+std::string image_format_problem(const cv::Mat& img, const CameraIntrinsics& cam) {
+  if (img.depth() != CV_8U || (img.channels() != 1 && img.channels() != 3 && img.channels() != 4))
+    return "image is not 8-bit grey or colour (" + std::to_string(8 * img.elemSize1()) + "-bit, " +
+           std::to_string(img.channels()) + " channels)";
+  if (img.cols != cam.width || img.rows != cam.height)
+    return "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but the calibration says " +
+           std::to_string(cam.width) + "x" + std::to_string(cam.height);
+  return "";
+}
+
 namespace {
 
 // The file's own pixels (IMREAD_UNCHANGED) in *image. Colour (8-bit, 3 or 4 channels) with
@@ -294,17 +304,10 @@ void decode_image(const std::string& path, GreyMode mode, cv::Mat* image, cv::Ma
   }
 }
 
-// Why a decoded image cannot go to the front-end of `cam` (its sensor.yaml), or "": 8-bit grey,
-// BGR or BGRA at the calibrated resolution.
+// image_format_problem for a decoded image of a camera with a sensor.yaml ("" for an empty image
+// or a camera without intrinsics).
 std::string image_problem(const cv::Mat& img, const std::optional<SensorInfo>& cam) {
-  if (img.empty()) return "";
-  if (img.depth() != CV_8U || (img.channels() != 1 && img.channels() != 3 && img.channels() != 4))
-    return "image is not 8-bit grey or colour (" + std::to_string(8 * img.elemSize1()) + "-bit, " +
-           std::to_string(img.channels()) + " channels)";
-  if (cam && cam->camera && (img.cols != cam->camera->width || img.rows != cam->camera->height))
-    return "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but the calibration says " +
-           std::to_string(cam->camera->width) + "x" + std::to_string(cam->camera->height);
-  return "";
+  return img.empty() || !cam || !cam->camera ? std::string() : image_format_problem(img, *cam->camera);
 }
 
 // The two images of a stereo row, decoded.

@@ -122,11 +122,8 @@ SensorInfo read_sensor_yaml(const std::string& path, const std::string& name) {
     }
     if (root["distortion_coefficients"]) {
       const auto d = as_doubles(root["distortion_coefficients"], "distortion_coefficients", c, 0);
-      // radial-tangential: k1 k2 p1 p2, or with OpenCV's k3 fifth; equidistant: k1 k2 k3 k4.
-      const bool equi = K.model == DistortionModel::kEquidistant;
-      if (equi ? d.size() != 4 : (d.size() != 4 && d.size() != 5))
-        throw InputError(c.err("distortion_coefficients", equi ? "expected 4 values (equidistant k1 k2 k3 k4), got " + std::to_string(d.size())
-                                                                : "expected 4 or 5 values (radial-tangential k1 k2 p1 p2 [k3]), got " + std::to_string(d.size())));
+      const std::string bad = distortion_count_problem(K.model, d.size());
+      if (!bad.empty()) throw InputError(c.err("distortion_coefficients", bad));
       for (std::size_t i = 0; i < d.size(); ++i) K.dist[i] = d[i];
     }
     s.camera = K;

@@ -51,15 +51,12 @@ SimRig make_rig(const SimConfig& c) {
   rig.K.width = cp.width;
   rig.K.height = cp.height;
   rig.K.fu = cp.fu, rig.K.fv = cp.fv, rig.K.cu = cp.cu, rig.K.cv = cp.cv;
-  if (cp.distortion_model == "equidistant") {
+  if (cp.distortion_model == "equidistant")
     rig.K.model = DistortionModel::kEquidistant;
-    if (cp.distortion.size() != 4) throw std::invalid_argument("camera.distortion: expected 4 values (equidistant k1 k2 k3 k4)");
-  } else if (cp.distortion_model == "radial-tangential") {
-    if (cp.distortion.size() != 4 && cp.distortion.size() != 5)
-      throw std::invalid_argument("camera.distortion: expected 4 or 5 values (radial-tangential k1 k2 p1 p2 [k3])");
-  } else {
+  else if (cp.distortion_model != "radial-tangential")
     throw std::invalid_argument("camera.distortion_model: expected radial-tangential or equidistant, got '" + cp.distortion_model + "'");
-  }
+  const std::string bad = distortion_count_problem(rig.K.model, cp.distortion.size());
+  if (!bad.empty()) throw std::invalid_argument("camera.distortion: " + bad);
   for (std::size_t i = 0; i < cp.distortion.size(); ++i) rig.K.dist[i] = cp.distortion[i];
 
   rig.sonar.fov_horizontal_deg = sp.fov_horizontal_deg;

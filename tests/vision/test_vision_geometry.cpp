@@ -12,15 +12,34 @@
 using namespace viso;
 using namespace viso::vision;
 
+namespace {
+
+// A camera's matrix and first four distortion coefficients as OpenCV takes them, and `n` pixels
+// drawn uniformly over its image.
+struct OpenCvCamera {
+  cv::Matx33d K;
+  cv::Vec4d D;
+  std::vector<cv::Point2d> px;
+};
+OpenCvCamera opencv_camera(const CameraIntrinsics& cam, int n, unsigned seed) {
+  OpenCvCamera c{cv::Matx33d(cam.fu, 0, cam.cu, 0, cam.fv, cam.cv, 0, 0, 1),
+                 cv::Vec4d(cam.dist[0], cam.dist[1], cam.dist[2], cam.dist[3]), {}};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int i = 0; i < n; ++i) c.px.emplace_back(U(rng) * (cam.width - 1), U(rng) * (cam.height - 1));
+  return c;
+}
+
+}  // namespace
+
 TEST_CASE("undistort: core radtan model round-trips and agrees with OpenCV", "[vision]") {
   const test::SyntheticStereo scene;
   const CameraIntrinsics& cam = scene.cam0();
-  const cv::Matx33d K(cam.fu, 0, cam.cu, 0, cam.fv, cam.cv, 0, 0, 1);
-  const cv::Vec4d D(cam.dist[0], cam.dist[1], cam.dist[2], cam.dist[3]);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<cv::Point2d> px, xy_cv;
-  for (int i = 0; i < 500; ++i) px.emplace_back(U(rng) * (cam.width - 1), U(rng) * (cam.height - 1));
+  OpenCvCamera ocv = opencv_camera(cam, 500, 3);
+  const cv::Matx33d& K = ocv.K;
+  const cv::Vec4d& D = ocv.D;
+  std::vector<cv::Point2d>& px = ocv.px;
+  std::vector<cv::Point2d> xy_cv;
   cv::undistortPoints(px, xy_cv, K, D, cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-14));
   double worst_roundtrip_px = 0, worst_vs_cv = 0, worst_proj = 0;
@@ -57,12 +76,11 @@ CameraIntrinsics fisheye_camera() {
 
 TEST_CASE("undistort: equidistant (fisheye) model round-trips and agrees with cv::fisheye", "[vision]") {
   const CameraIntrinsics cam = fisheye_camera();
-  const cv::Matx33d K(cam.fu, 0, cam.cu, 0, cam.fv, cam.cv, 0, 0, 1);
-  const cv::Vec4d D(cam.dist[0], cam.dist[1], cam.dist[2], cam.dist[3]);
-  std::mt19937 rng(4);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<cv::Point2d> px, xy_cv;
-  for (int i = 0; i < 500; ++i) px.emplace_back(U(rng) * (cam.width - 1), U(rng) * (cam.height - 1));
+  OpenCvCamera ocv = opencv_camera(cam, 500, 4);
+  const cv::Matx33d& K = ocv.K;
+  const cv::Vec4d& D = ocv.D;
+  std::vector<cv::Point2d>& px = ocv.px;
+  std::vector<cv::Point2d> xy_cv;
   px.emplace_back(cam.cu, cam.cv);  // the axis itself
   cv::fisheye::undistortPoints(px, xy_cv, K, D, cv::noArray(), cv::noArray(),
                                cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));

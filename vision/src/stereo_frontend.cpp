@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "viso/core/csv.h"
+#include "viso/core/dataset.h"
 #include "viso/core/timing.h"
 
 namespace viso::vision {
@@ -88,12 +89,8 @@ void StereoFrontend::preprocess(const cv::Mat& in, const cv::Mat& in_grey, const
   const CameraIntrinsics& cam = rig_.cam0();
   const std::string what = path.empty() ? std::string("stereo frame image") : path;
   if (in.empty()) throw InputError(what + ": image is missing or empty");
-  if (in.depth() != CV_8U || (in.channels() != 1 && in.channels() != 3 && in.channels() != 4))
-    throw InputError(what + ": expected an 8-bit grey or BGR image");
-  if (in.cols != cam.width || in.rows != cam.height)
-    throw InputError(what + ": image is " + std::to_string(in.cols) + "x" + std::to_string(in.rows) +
-                     " but the calibration says " + std::to_string(cam.width) + "x" +
-                     std::to_string(cam.height));
+  const std::string bad = image_format_problem(in, cam);  // the reader skips such frames
+  if (!bad.empty()) throw InputError(what + ": " + bad);
   const cv::Mat* g = &in;
   if (in.channels() != 1 && in_grey.type() == CV_8UC1 && in_grey.size() == in.size()) {
     g = &in_grey;  // the reader's bgr_to_grey copy: the same pixels as converting here

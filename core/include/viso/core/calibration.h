@@ -2,6 +2,7 @@
 // Calibration structs: what a sensor.yaml (EuRoC structure, DATASET.md) holds, per sensor.
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <optional>
 #include <string>
 
@@ -16,6 +17,10 @@ namespace viso {
 // cv::fisheye: the angle theta = atan(r) off the axis, theta_d = theta (1 + k1 theta^2 +
 // k2 theta^4 + k3 theta^6 + k4 theta^8), the point moved to radius theta_d).
 enum class DistortionModel { kRadTan, kEquidistant };
+
+// "" when `count` coefficients fit the model (radial-tangential: k1 k2 p1 p2, or five with OpenCV's
+// k3; equidistant: k1 k2 k3 k4), else what was expected.
+std::string distortion_count_problem(DistortionModel model, std::size_t count);
 
 // Pinhole camera with radial-tangential or equidistant distortion, as in EuRoC / Kalibr.
 struct CameraIntrinsics {

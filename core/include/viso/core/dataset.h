@@ -60,6 +60,10 @@ struct DatasetReaderOptions {
   SonarRecordingLoader sonar_recording_loader;  // for sonar0/*.sonar files
 };
 
+// Why an image cannot go to the stereo front-end of camera `cam`, or "": it must be 8-bit grey,
+// BGR or BGRA at the calibrated resolution. The reader skips such a frame; the front-end refuses it.
+std::string image_format_problem(const cv::Mat& img, const CameraIntrinsics& cam);
+
 struct SensorCounts {
   long long rows = 0;     // rows in the index
   long long emitted = 0;  // measurements returned
