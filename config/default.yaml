@@ -121,6 +121,7 @@ sonar:  # sonar front-end and updater (paper III-C)
     bearing_sigma_rad: 0.004  # sonar bearing noise, 1 sigma [rad]
     max_curvature_per_m: 0  # largest surface curvature kept [1/m] (0: tangent planes only)
     curvature_min_f: 10  # F statistic of the quadric against the plane needed to keep the curvature
+    quadric_local: true  # on curved neighbourhoods, the feature's normal and position from the local quadric
     beam_position: true  # feature position from the returns whose beams cross the voxel (false: the returns inside it)
     world_grid: true  # voxels aligned with the world frame at the predicted pose (false: the sonar frame)
   keyframes:  # sonar keyframes
@@ -154,6 +155,7 @@ sonar:  # sonar front-end and updater (paper III-C)
   min_sigma_m: 0.015  # floor of the measurement sigma [m]
   min_sigma_sio_m: 0.02  # the same in SIO mode (no camera) [m]
   sagitta_noise: false  # point-to-plane: count the surface's sagitta between matched points as noise
+  symmetric_normal: true  # point-to-plane along the mean normal of the matched features (exact on spheres and cylinders)
   max_correspondences: 120  # residuals per keyframe at most
   anchor_noise: true  # add each scan's feature registration error to its clone (shared by all its pairs)
   pair_sigma_rad: 0  # error shared by a scan pair's rows, rotation, 1 sigma [rad]

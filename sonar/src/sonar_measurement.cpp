@@ -157,11 +157,13 @@ filter::LinearSystem build_sonar_system(const filter::State& state, const filter
       Eigen::VectorXd r(dim);
       Eigen::MatrixXd R(dim, dim);
       if (opt.point_to_plane) {
-        const PlaneResidual q = point_to_plane_residual(T_WIk_lin, T_WIi_lin, T_ISo_lin, fk, fi);
+        const bool sym = opt.symmetric_normal && fk.curvature_So.isZero();
+        const auto plane = sym ? symmetric_plane_residual : point_to_plane_residual;
+        const PlaneResidual q = plane(T_WIk_lin, T_WIi_lin, T_ISo_lin, fk, fi);
         Hc.block(0, col_k, 1, 6) = q.d_e_d_Tk;
         Hc.block(0, col_i, 1, 6) = q.d_e_d_Ti;
         if (ext) Hc.block(0, col_e, 1, 6) = q.d_e_d_TISo;
-        r(0) = opt.use_fej ? -point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e : -q.e;
+        r(0) = opt.use_fej ? -plane(T_WIk, T_WIi, T_ISo, fk, fi).e : -q.e;
         R(0, 0) = q.var + floor2 + (opt.sagitta_noise ? q.sagitta_m * q.sagitta_m : 0.0);
       } else {
         const PointResidual q = point_to_point_residual(T_WIk_lin, T_WIi_lin, T_ISo_lin, fk, fi);

@@ -74,4 +74,30 @@ PlaneResidual point_to_plane_residual(const Pose& T_WIk, const Pose& T_WIi, cons
   return r;
 }
 
+PlaneResidual symmetric_plane_residual(const Pose& T_WIk, const Pose& T_WIi, const Pose& T_ISo,
+                                       const SurfaceFeature& f_k, const SurfaceFeature& f_i) {
+  const Vec3 nk_I = T_ISo.R * f_k.n_So, ni_I = T_ISo.R * f_i.n_So;
+  const Vec3 nk_W = T_WIk.R * nk_I, ni_W = T_WIi.R * ni_I;
+  if (nk_W.dot(ni_W) <= 0.0) return point_to_plane_residual(T_WIk, T_WIi, T_ISo, f_k, f_i);
+  const PointResidual p = point_to_point_residual(T_WIk, T_WIi, T_ISo, f_k, f_i);
+  const Vec3 m_W = nk_W + ni_W;
+  const double m_norm = m_W.norm();
+  const Vec3 nbar_W = m_W / m_norm;
+  // d nbar = (I - nbar nbar^T) d m / |m|, so d e = nbar^T d E + w^T d m with
+  // w = (I - nbar nbar^T) E / |m|; rotating clone k by dtheta_W turns n_W^k by dtheta x n_W^k:
+  // w^T (dtheta x n_W^k) = (n_W^k x w)^T dtheta; the extrinsic likewise in each clone's IMU frame.
+  const Vec3 w_W = (p.E - nbar_W * nbar_W.dot(p.E)) / m_norm;
+  PlaneResidual r;
+  r.e = nbar_W.dot(p.E);
+  r.d_e_d_Tk = nbar_W.transpose() * p.d_E_d_Tk;
+  r.d_e_d_Tk.head<3>() += nk_W.cross(w_W).transpose();
+  r.d_e_d_Ti = nbar_W.transpose() * p.d_E_d_Ti;
+  r.d_e_d_Ti.head<3>() += ni_W.cross(w_W).transpose();
+  r.d_e_d_TISo = nbar_W.transpose() * p.d_E_d_TISo;
+  r.d_e_d_TISo.head<3>() +=
+      (nk_I.cross(T_WIk.R.transpose() * w_W) + ni_I.cross(T_WIi.R.transpose() * w_W)).transpose();
+  r.var = nbar_W.dot(p.cov * nbar_W);
+  return r;
+}
+
 }  // namespace viso::sonar

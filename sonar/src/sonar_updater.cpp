@@ -116,6 +116,7 @@ filter::UpdateResult SonarUpdater::process(filter::Filter& f, const SonarScan& s
     opt.chi2_probability = p_.chi2_probability;
     opt.min_sigma_m = p_.min_sigma_m;
     opt.sagitta_noise = p_.sagitta_noise;
+    opt.symmetric_normal = p_.symmetric_normal;
     opt.pair_sigma_rad = p_.pair_sigma_rad;
     opt.pair_sigma_m = p_.pair_sigma_m;
     opt.max_condition = p_.max_condition;

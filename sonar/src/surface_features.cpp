@@ -22,40 +22,62 @@ Eigen::Matrix3d sonar_noise_covariance(const Eigen::Vector3d& p_So, double range
 
 namespace {
 
-// Least-squares quadric height h(x, y) = a + b1 x + b2 y + c11 x^2 + c12 x y + c22 y^2 along the
-// normal n over the tangent axes (u1, u2) of the n_points neighbourhood centred at m; returns the
-// curvature matrix U Hess(h) U^T (the same everywhere on a quadric; the PCA plane makes the
-// slope small, and it is not modelled), its eigenvalues clamped to +-kappa_max.
-Eigen::Matrix3d fit_curvature(const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint32_t>& order,
-                              const std::vector<VoxelGrid::Cell>& cells, const int* nb, int n_nb,
-                              const Eigen::Vector3d& m, const Eigen::Vector3d& n, const Eigen::Vector3d& u1,
-                              const Eigen::Vector3d& u2, double plane_rss, int n_points, double min_f,
-                              double kappa_max) {
-  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+// Least-squares quadric height h(x, y) = c0 + c1 x + c2 y + c3 x^2 + c4 x y + c5 y^2 along the
+// normal n over the tangent axes (u1, u2) of the n_points neighbourhood centred at m. `curved` is
+// false (and the fit unused) where the quadric's three extra terms do not reduce the residual sum
+// of squares about the PCA plane (plane_rss) significantly (F test): on a plane the sensor noise
+// would fit a spurious one.
+struct Quadric {
+  bool curved = false;
+  Eigen::Matrix<double, 6, 1> c = Eigen::Matrix<double, 6, 1>::Zero();
+};
+
+Quadric fit_quadric(const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint32_t>& order,
+                    const std::vector<VoxelGrid::Cell>& cells, const int* nb, int n_nb, const Eigen::Vector3d& m,
+                    const Eigen::Vector3d& n, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2,
+                    double plane_rss, int n_points, double min_f) {
+  // The normal equations' entries are the moments x^a y^b (a + b <= 4) and z x^a y^b
+  // (a + b <= 2): 15 + 6 sums and z^2 per point instead of the rows' outer product.
+  double mxy[15] = {};  // 1 x y xx xy yy xxx xxy xyy yyy xxxx xxxy xxyy xyyy yyyy
+  double mz[6] = {};    // z times 1 x y xx xy yy
   double zz = 0.0;
   for (int k = 0; k < n_nb; ++k)
     for (std::uint32_t j = cells[nb[k]].begin; j < cells[nb[k]].end; ++j) {
       const Eigen::Vector3d d = pts[order[j]].cast<double>() - m;
-      const double x = u1.dot(d), y = u2.dot(d);
-      Eigen::Matrix<double, 6, 1> row;
-      row << 1.0, x, y, x * x, x * y, y * y;
-      A.noalias() += row * row.transpose();
-      const double z = n.dot(d);
-      b.noalias() += row * z;
+      const double x = u1.dot(d), y = u2.dot(d), z = n.dot(d);
+      const double xx = x * x, xy = x * y, yy = y * y;
+      mxy[0] += 1.0, mxy[1] += x, mxy[2] += y, mxy[3] += xx, mxy[4] += xy, mxy[5] += yy;
+      mxy[6] += xx * x, mxy[7] += xx * y, mxy[8] += x * yy, mxy[9] += yy * y;
+      mxy[10] += xx * xx, mxy[11] += xx * xy, mxy[12] += xx * yy, mxy[13] += xy * yy, mxy[14] += yy * yy;
+      mz[0] += z, mz[1] += z * x, mz[2] += z * y, mz[3] += z * xx, mz[4] += z * xy, mz[5] += z * yy;
       zz += z * z;
     }
+  // A(i, j) = sum row_i row_j, row = (1, x, y, xx, xy, yy): the moment of the product's powers.
+  static constexpr int kPow[6][2] = {{0, 0}, {1, 0}, {0, 1}, {2, 0}, {1, 1}, {0, 2}};
+  auto moment = [&](int a, int b) {  // index of x^a y^b in mxy
+    static constexpr int kStart[5] = {0, 1, 3, 6, 10};
+    return mxy[kStart[a + b] + b];
+  };
+  Eigen::Matrix<double, 6, 6> A;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) A(i, j) = moment(kPow[i][0] + kPow[j][0], kPow[i][1] + kPow[j][1]);
+  const Eigen::Matrix<double, 6, 1> b = Eigen::Map<const Eigen::Matrix<double, 6, 1>>(mz);
+  Quadric q;
   const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);
-  const Eigen::Matrix<double, 6, 1> c = ldlt.solve(b);
-  if (ldlt.info() != Eigen::Success || !c.allFinite()) return Eigen::Matrix3d::Zero();
-  // Keep the curvature only where the quadric's three extra terms reduce the residual sum of
-  // squares about the PCA plane (plane_rss) significantly (F test): on a plane the sensor noise
-  // would fit a spurious one.
-  const double quad_rss = std::max(zz - c.dot(b), 1e-300);
+  q.c = ldlt.solve(b);
+  if (ldlt.info() != Eigen::Success || !q.c.allFinite()) return Quadric();
+  const double quad_rss = std::max(zz - q.c.dot(b), 1e-300);
   const double F = (plane_rss - quad_rss) / 3.0 / (quad_rss / std::max(1, n_points - 6));
-  if (!(F > min_f)) return Eigen::Matrix3d::Zero();
+  q.curved = F > min_f;
+  return q;
+}
+
+// The curvature matrix U Hess(h) U^T of a quadric (the same everywhere on it), its eigenvalues
+// clamped to +-kappa_max.
+Eigen::Matrix3d quadric_curvature(const Quadric& q, const Eigen::Vector3d& u1, const Eigen::Vector3d& u2,
+                                  double kappa_max) {
   Eigen::Matrix2d H;
-  H << 2.0 * c(3), c(4), c(4), 2.0 * c(5);
+  H << 2.0 * q.c(3), q.c(4), q.c(4), 2.0 * q.c(5);
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eh(H);
   const Eigen::Vector2d kappa = eh.eigenvalues().cwiseMax(-kappa_max).cwiseMin(kappa_max);
   Eigen::Matrix<double, 3, 2> U;
@@ -71,6 +93,7 @@ Eigen::Matrix3d fit_curvature(const std::vector<Eigen::Vector3f>& pts, const std
 // the plane (|n.(p - o)| < 0.1 |p - o|) are left out.
 struct BeamPosition {
   Eigen::Vector3d mean_d = Eigen::Vector3d::Zero();
+  Eigen::Vector3d mean_crossing_d = Eigen::Vector3d::Zero();  // the crossings' mean alone
   Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
   int count = 0;
 };
@@ -104,6 +127,7 @@ BeamPosition beam_position(const std::vector<Eigen::Vector3d>& rel_o,
   if (bp.count == 0) return bp;
   const Eigen::Vector3d mx = sx / bp.count;
   bp.mean_d = mx + n * (s_off / bp.count);
+  bp.mean_crossing_d = mx;
   bp.spread = sxx / bp.count - mx * mx.transpose();
   return bp;
 }
@@ -201,15 +225,14 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     f.n_So = es.eigenvectors().col(0).normalized();
     if (f.n_So.dot(f.p_So - o_G) > 0.0) f.n_So = -f.n_So;  // towards the sonar origin
     f.planarity = planarity;
-    if (prm.max_curvature_per_m > 0.0)
-      f.curvature_So = fit_curvature(pts, order, cells, nb, n_nb, o + mean_nb, f.n_So, es.eigenvectors().col(1),
-                                     es.eigenvectors().col(2), ev(0) * count, count, prm.curvature_min_f, prm.max_curvature_per_m);
+    const Eigen::Vector3d u1 = es.eigenvectors().col(1), u2 = es.eigenvectors().col(2);
     // Where the voxel cuts the surface differs between scans, so the spread of its points is
     // part of the uncertainty of the mean (mostly tangential on a plane); the sensor noise
     // averages over the voxel's points.
     Eigen::Matrix3d spread = v2 / n_voxel - mean_v * mean_v.transpose();
     int n_pos = n_voxel;
     double var_n = 0.0;  // variance along the normal (beam_position)
+    Eigen::Vector3d crossing_d = Eigen::Vector3d::Zero();  // the beams' crossings' mean - o (beam_position)
     if (prm.beam_position) {
       const BeamPosition bp = beam_position(rel_o, cells, nb, n_nb, grid, cell.key, o_G, o + mean_nb, f.n_So, o);
       // A voxel that the plane crosses in fewer places holds returns pushed in from other
@@ -222,9 +245,30 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
       // the plane's tilt error carried to the feature's tangent offset t from the plane's centre:
       // sigma^2 / N (t1^2 / l1 + t2^2 / l2), the plane's prediction variance there.
       const Eigen::Vector3d t = bp.mean_d - mean_nb;
-      const Eigen::Vector3d u1 = es.eigenvectors().col(1), u2 = es.eigenvectors().col(2);
       const double tilt = ev(1) > 0.0 ? std::pow(u1.dot(t), 2) / ev(1) + std::pow(u2.dot(t), 2) / ev(2) : 0.0;
       var_n = ev(0) / bp.count + ev(0) / count * tilt;
+      crossing_d = bp.mean_crossing_d;
+    }
+    if (prm.max_curvature_per_m > 0.0 || (prm.quadric_local && prm.beam_position)) {
+      // Fitted only for a voxel that keeps its feature, about the PCA plane.
+      const Quadric quad = fit_quadric(pts, order, cells, nb, n_nb, o + mean_nb, f.n_So, u1, u2, ev(0) * count,
+                                       count, prm.curvature_min_f);
+      if (quad.curved && prm.max_curvature_per_m > 0.0)
+        f.curvature_So = quadric_curvature(quad, u1, u2, prm.max_curvature_per_m);
+      if (quad.curved && prm.quadric_local && prm.beam_position) {
+        // On a curved neighbourhood the PCA plane's normal is the mean over the whole patch, off
+        // the normal at the feature by the curvature times their separation, and the returns'
+        // mean offset from the plane lies inside a convex surface (outside a concave one): take
+        // both from the quadric at the crossings' mean (x, y) instead, its height h(x, y) and
+        // its normal n - u1 dh/dx - u2 dh/dy.
+        const Eigen::Vector3d dm = crossing_d - mean_nb;
+        const double x = u1.dot(dm), y = u2.dot(dm);
+        const auto& c = quad.c;
+        const double h = c(0) + c(1) * x + c(2) * y + c(3) * x * x + c(4) * x * y + c(5) * y * y;
+        const double hx = c(1) + 2.0 * c(3) * x + c(4) * y, hy = c(2) + c(4) * x + 2.0 * c(5) * y;
+        f.p_So = o + crossing_d + h * f.n_So;
+        f.n_So = (f.n_So - hx * u1 - hy * u2).normalized();
+      }
     }
     if (T_GSo) {  // back to the sonar frame
       const Eigen::Matrix3d& R = T_GSo->R;

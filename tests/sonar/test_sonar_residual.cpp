@@ -147,3 +147,52 @@ TEST_CASE("the sagitta from the normals' angle matches a cylinder's and is zero 
   fi.n_So = Vec3(-1.0, 0.2, 0.0).normalized();
   CHECK(point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).sagitta_m == 0.0);
 }
+
+TEST_CASE("symmetric point-to-plane: Jacobians vs numerical, zero on a cylinder and a sphere", "[sonar][residual]") {
+  const Pose T_WIk(so3_exp(Vec3(0.1, -0.3, 1.2)), Vec3(1.0, 2.0, -0.5));
+  const Pose T_WIi(so3_exp(Vec3(0.15, -0.25, 1.3)), Vec3(1.3, 2.2, -0.45));
+  const Pose T_ISo(so3_exp(Vec3(1.5, 0.1, -0.2)), Vec3(0.2, 0.05, -0.1));
+  SurfaceFeature fk, fi;
+  fk.p_So = Vec3(4.0, 0.5, 1.0);
+  fk.n_So = Vec3(-0.9, 0.2, -0.3).normalized();
+  fk.cov_So = Vec3(0.01, 0.004, 0.0001).asDiagonal();
+  fi.p_So = Vec3(3.7, 0.3, 1.1);
+  fi.n_So = Vec3(-0.8, 0.4, -0.2).normalized();  // another normal: both turn the residual's direction
+  fi.cov_So = Vec3(0.002, 0.003, 0.0005).asDiagonal();
+  using V1 = Eigen::Matrix<double, 1, 1>;
+  const PlaneResidual q = symmetric_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+  const auto Pk = numeric<1>([&](const Pose& T) -> V1 { return V1(symmetric_plane_residual(T, T_WIi, T_ISo, fk, fi).e); }, T_WIk);
+  const auto Pi = numeric<1>([&](const Pose& T) -> V1 { return V1(symmetric_plane_residual(T_WIk, T, T_ISo, fk, fi).e); }, T_WIi);
+  const auto Pe = numeric<1>([&](const Pose& T) -> V1 { return V1(symmetric_plane_residual(T_WIk, T_WIi, T, fk, fi).e); }, T_ISo);
+  CHECK((q.d_e_d_Tk - Pk).norm() < 1e-6);
+  CHECK((q.d_e_d_Ti - Pi).norm() < 1e-6);
+  CHECK((q.d_e_d_TISo - Pe).norm() < 1e-6);
+  const PointResidual r = point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi);
+  const Vec3 nbar_W = (T_WIk.R * T_ISo.R * fk.n_So + T_WIi.R * T_ISo.R * fi.n_So).normalized();
+  CHECK(q.e == Approx(nbar_W.dot(r.E)));
+  CHECK(q.var == Approx(nbar_W.dot(r.cov * nbar_W)));
+  CHECK(std::abs(q.e - point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi).e) > 1e-3);
+
+  // Two points of a cylinder (radius 0.5 m, vertical axis) and of a sphere, each with its outward
+  // normal, seen from the two poses: the keyframe's tangent plane misses the current point by the
+  // sagitta, the mean normal's plane does not.
+  const Pose T_WSok = T_WIk * T_ISo, T_WSoi = T_WIi * T_ISo;
+  const Vec3 c_W(6.0, 3.0, -1.0);
+  auto feature_at = [](const Pose& T_WSo, const Vec3& p_W, const Vec3& n_W) {
+    SurfaceFeature f;
+    f.p_So = T_WSo.inverse() * p_W;
+    f.n_So = T_WSo.R.transpose() * n_W;
+    return f;
+  };
+  for (const bool sphere : {false, true}) {
+    const double rho = sphere ? 0.8 : 0.5;
+    const Vec3 u1 = sphere ? Vec3(-0.8, -0.5, 0.33).normalized() : Vec3(-0.8, -0.6, 0.0);
+    const Vec3 u2 = sphere ? Vec3(-0.6, -0.75, 0.28).normalized() : Vec3(-0.6, -0.8, 0.0);
+    const Vec3 up = sphere ? Vec3::Zero() : Vec3(0, 0, 0.2);  // along the cylinder's axis
+    const SurfaceFeature gk = feature_at(T_WSok, c_W + rho * u1, u1);
+    const SurfaceFeature gi = feature_at(T_WSoi, c_W + rho * u2 + up, u2);
+    CHECK(std::abs(symmetric_plane_residual(T_WIk, T_WIi, T_ISo, gk, gi).e) < 1e-12);
+    const double sag = rho * (1.0 - u1.dot(u2));
+    CHECK(std::abs(point_to_plane_residual(T_WIk, T_WIi, T_ISo, gk, gi).e) == Approx(sag));
+  }
+}

@@ -147,7 +147,11 @@ TEST_CASE("surface features on a tilted plane match the analytic plane", "[sonar
   const Pose T_WSo;  // identity: world = sonar frame here
   const double sigma = 0.01;
   const SonarScan s = simulate_scan(sc, T_WSo, &rng, sigma);
+  // The same with the local quadric: on a plane it is rarely significant, and changes nothing
+  // beyond the tolerances where it is.
+  const bool quadric_local = GENERATE(false, true);
   SurfaceFeatureParams prm;
+  prm.quadric_local = quadric_local;
   const auto feats = extract_surface_features(s.points_So_m, prm);
   REQUIRE(feats.size() > 100);
   double worst_dist = 0, worst_angle = 0;
@@ -195,6 +199,48 @@ TEST_CASE("surface features on a cylinder match the analytic surface", "[sonar][
     if (dist > tol_dist || ang > tol_angle) ++bad;
   }
   CHECK(bad == 0);
+}
+
+TEST_CASE("on a pillar the local quadric gives the normal and the surface at the feature", "[sonar][features]") {
+  // A pillar of radius 0.6 m at 4 m, the tank's size: a 27-voxel neighbourhood (0.75 m) spans
+  // 70 deg of it, and the part in view is cut at the silhouettes, so the PCA normal is the mean
+  // over an uneven arc, not the normal at the feature; and a voxel's returns average to a point
+  // inside the convex surface. The quadric fitted to the neighbourhood, taken at the feature,
+  // removes both.
+  std::mt19937 rng(4);
+  Scene sc;
+  const double R = 0.6, sigma = 0.01;
+  sc.cylinders.push_back({Eigen::Vector2d(4.0, 0.3), R});
+  std::vector<Eigen::Vector3f> pts;
+  for (int k = 0; k < 4; ++k) {  // four scans from one place: enough features for the statistics
+    const SonarScan s = simulate_scan(sc, Pose(), &rng, sigma);
+    pts.insert(pts.end(), s.points_So_m.begin(), s.points_So_m.end());
+  }
+  auto errors = [&](bool quadric_local, double* rms_angle_deg, double* mean_offset_m) {
+    SurfaceFeatureParams prm;
+    prm.quadric_local = quadric_local;
+    const auto feats = extract_surface_features(pts, prm);
+    REQUIRE(feats.size() > 20);
+    double a2 = 0, off = 0;
+    for (const SurfaceFeature& f : feats) {
+      const Eigen::Vector2d q = f.p_So.head<2>() - sc.cylinders[0].c;
+      const Vec3 n_true(q.x() / q.norm(), q.y() / q.norm(), 0.0);
+      a2 += std::pow(std::acos(std::min(1.0, f.n_So.dot(n_true))), 2);
+      off += q.norm() - R;
+    }
+    *rms_angle_deg = std::sqrt(a2 / feats.size()) * 180.0 / M_PI;
+    *mean_offset_m = off / feats.size();
+  };
+  double pca_deg, pca_off, quad_deg, quad_off;
+  errors(false, &pca_deg, &pca_off);
+  errors(true, &quad_deg, &quad_off);
+  // PCA: several degrees, and millimetres inside (about the mean sagitta of a 0.25 m voxel's
+  // arc, 0.25^2 / (12 R) = 9 mm at most).
+  CHECK(pca_deg > 4.0);
+  CHECK(pca_off < -1.5e-3);
+  // Quadric: the noise of ~100 returns' fit (1 cm each) leaves well under a degree and a millimetre.
+  CHECK(quad_deg < 1.5);
+  CHECK(std::abs(quad_off) < 1e-3);
 }
 
 TEST_CASE("surface curvature on a cylinder and a plane", "[sonar][features]") {

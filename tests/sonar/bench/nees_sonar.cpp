@@ -2,7 +2,7 @@
 // Usage: nees_sonar [runs] [seconds] [point_to_plane 0|1] [min_sigma_m] [max_correspondences]
 //        [max_curvature_per_m] [pair_sigma_sio_m] [sagitta_noise 0|1] [anchor_noise 0|1] [first_seed]
 //        [world_grid 0|1] [max_condition_sio] [planes_only 0|1] [sensor 0|1] [beam_spread_deg]
-//        [pair_sigma_rad].
+//        [pair_sigma_rad] [chi2_probability] [quadric_local 0|1] [symmetric_normal 0|1].
 //        sensor 1: the scans come from the sensor model of `viso sim` (footprint, range-growing
 //        noise, grazing fade, dropouts, water-column echoes; its beam spread 0.8 deg unless
 //        beam_spread_deg is given) and the filter keeps its default sensor noise. Prints the average NEES
@@ -39,11 +39,14 @@ int main(int argc, char** argv) {
   if (argc > 15) sim_sensor.beam_spread_rad = std::atof(argv[15]) * M_PI / 180.0;
   if (argc > 16) up.pair_sigma_rad = std::atof(argv[16]);
   if (argc > 17) up.chi2_probability = std::atof(argv[17]);  // per-correspondence gate
+  if (argc > 18) up.features.quadric_local = std::atoi(argv[18]) != 0;
+  if (argc > 19) up.symmetric_normal = std::atoi(argv[19]) != 0;
   const testing::SioNees n = testing::sio_nees(runs, T, up, first_seed, planes_only, use_sim_sensor ? &sim_sensor : nullptr);
-  std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels, %s sonar, beam spread %.2f deg): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
+  std::printf("SIO %s (min_sigma %.3f m, %d correspondences per keyframe, curvature up to %.1f /m, pair error %.3f m, sagitta noise %s, anchor noise %s, %s voxels, %s sonar, beam spread %.2f deg, %s normals, rows along the %s normal): %d runs x %.0f s (seeds %d-%d), %zu scans\n",
               up.point_to_plane ? "point-to-plane" : "point-to-point", up.min_sigma_sio_m, up.max_correspondences,
               up.features.max_curvature_per_m, up.pair_sigma_sio_m, up.sagitta_noise ? "on" : "off", up.anchor_noise ? "on" : "off",
-              up.features.world_grid ? "world" : "sonar-frame", use_sim_sensor ? "viso sim's" : "pencil-beam", use_sim_sensor ? sim_sensor.beam_spread_rad * 180.0 / M_PI : 0.0, runs, T, first_seed, first_seed + runs - 1, n.pose.size());
+              up.features.world_grid ? "world" : "sonar-frame", use_sim_sensor ? "viso sim's" : "pencil-beam", use_sim_sensor ? sim_sensor.beam_spread_rad * 180.0 / M_PI : 0.0,
+              up.features.quadric_local ? "quadric" : "PCA", up.symmetric_normal ? "mean" : "keyframe's", runs, T, first_seed, first_seed + runs - 1, n.pose.size());
   // Two-sided 95% band of a run-mean of a chi-square NEES with `dof` degrees of freedom.
   auto report = [runs](const char* what, const std::vector<double>& v, int dof) {
     const double lo = filter::chi2_quantile(0.025, dof * runs) / runs, hi = filter::chi2_quantile(0.975, dof * runs) / runs;
@@ -85,6 +88,12 @@ int main(int argc, char** argv) {
     std::printf("  position error at the last scan, RMS over runs: x %.1f, y %.1f, z %.1f mm\n", e.x(), e.y(), e.z());
     const Eigen::Vector3d m = n.pos_err.back() * 1e3;
     std::printf("  position error at the last scan, mean over runs (shared by them): x %.1f, y %.1f, z %.1f mm\n", m.x(), m.y(), m.z());
+    std::printf("  position error mean / RMS over runs per world axis, at the end of 2 s bins [mm]:");
+    for (std::size_t j = 9; j < n.pos_err.size(); j += 10) {
+      const Eigen::Vector3d mj = n.pos_err[j] * 1e3, rj = n.pos_err2[j].cwiseSqrt() * 1e3;
+      std::printf(" %.0f/%.0f/%.0f|%.0f/%.0f/%.0f", mj.x(), mj.y(), mj.z(), rj.x(), rj.y(), rj.z());
+    }
+    std::printf("\n");
   }
   report("pose", n.pose, 6);
   report("orientation", n.rot, 3);

@@ -33,6 +33,9 @@ struct SonarSystemOptions {
   // Point-to-plane: add the tangent plane's sagitta between the matched points
   // (PlaneResidual::sagitta_m) to the row's variance, as a 1-sigma error.
   bool sagitta_noise = false;
+  // Point-to-plane along the matched features' mean normal (symmetric_plane_residual) instead of
+  // the keyframe's normal; only where the keyframe feature has no curvature.
+  bool symmetric_normal = false;
   // A scan pair's residuals share an error: the beam footprint and the voxel cut shift a whole
   // scan's features the same way for a given viewing geometry, so its rows are not independent.
   // Modelled as a relative-pose error of the current scan (1 sigma, rotation and translation)

@@ -49,4 +49,15 @@ PointResidual point_to_point_residual(const Pose& T_WIk, const Pose& T_WIi, cons
 PlaneResidual point_to_plane_residual(const Pose& T_WIk, const Pose& T_WIi, const Pose& T_ISo,
                                       const SurfaceFeature& f_k, const SurfaceFeature& f_i);
 
+// Point-to-plane along the two features' mean normal (symmetric ICP, Rusinkiewicz 2019):
+//   e = nbar_W^T E,  nbar_W = (n_W^k + n_W^i) / |n_W^k + n_W^i|,  n_W^i = R_WIi R_ISo n^i.
+// On a circle (a pillar's section, a sphere, a hull's bilge) the chord between two points is
+// perpendicular to the bisector of their normals, so e = 0 for any two points of the surface,
+// where the keyframe's tangent plane misses the current point by the sagitta, one sign on a
+// convex object for every feature on it. On a plane it is the paper's point-to-plane error.
+// Features whose normals are 90 deg or more apart get k's normal alone (the function above).
+// Jacobians include the turn of nbar with both clones and with the extrinsic's rotation.
+PlaneResidual symmetric_plane_residual(const Pose& T_WIk, const Pose& T_WIi, const Pose& T_ISo,
+                                       const SurfaceFeature& f_k, const SurfaceFeature& f_i);
+
 }  // namespace viso::sonar

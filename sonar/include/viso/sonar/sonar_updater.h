@@ -34,9 +34,18 @@ struct SonarUpdaterParams {
   // max_condition: world voxels follow the predicted pose, and along a corridor's free direction
   // what little the rows say then comes from the prediction itself (SIO tank_normal slid 0.9 m
   // in 6 s along a wall with 3.5 cm sigma, 2.0 % of distance, without it).
+  //
+  // The local quadric (SurfaceFeatureParams::quadric_local) for the normal and the surface point
+  // on curved neighbourhoods, with the rows along the mean normal (symmetric_normal below): on a
+  // pillar of the test tank (radius 0.6 m) the PCA normals were 10 deg RMS off the surface normal
+  // at the feature and the features 4 mm inside it (noise-free returns), 0.5 deg and 0.2 mm with
+  // the quadric. That error, the same in every run for the same path, was the SIO's shared
+  // world-x drift with the footprint sonar of `viso sim` (100 runs: -53 -> -10 mm at 30 s,
+  // position NEES 5.6 -> 3.4; see docs/measurements.md, 2026-12-24 evening).
   SurfaceFeatureParams features = [] {
     SurfaceFeatureParams f;
     f.world_grid = true;
+    f.quadric_local = true;
     return f;
   }();
   KeyframeParams keyframes;
@@ -78,6 +87,13 @@ struct SonarUpdaterParams {
   // 0.78 % -> 0.55 / 0.15 / 0.91 %; VISO tank_dark 0.21 %): the sonar rows' error is shared
   // within a scan pair more than it is per row (nees_sonar's chi-square per row is 0.1).
   bool sagitta_noise = false;
+  // Point-to-plane rows along the matched features' mean normal (symmetric_plane_residual): on a
+  // pillar or a boulder the keyframe's tangent plane misses the current feature by the sagitta
+  // between them, one sign for every feature of a convex object; along the mean normal the
+  // residual of two points of a circle is zero. It needs normals that are the surface's at the
+  // feature (features.quadric_local): with the PCA normals it made the SIO NEES worse (100 runs,
+  // pencil beam, 2 mm floor: position 3.40 -> 5.37, x error RMS 10 -> 36 mm).
+  bool symmetric_normal = true;
   int max_correspondences = 120;    // per keyframe, evenly subsampled inliers (cost bound)
   // Each scan's clone gets its features' registration error as noise (scan_anchor_noise_I), so
   // that the error every pair with that scan shares is counted once, not once per pair: a scan is
@@ -160,6 +176,7 @@ struct SonarUpdaterParams {
     v("min_sigma_m", min_sigma_m, "floor of the measurement sigma [m]");
     v("min_sigma_sio_m", min_sigma_sio_m, "the same in SIO mode (no camera) [m]");
     v("sagitta_noise", sagitta_noise, "point-to-plane: count the surface's sagitta between matched points as noise");
+    v("symmetric_normal", symmetric_normal, "point-to-plane along the mean normal of the matched features (exact on spheres and cylinders)");
     v("max_correspondences", max_correspondences, "residuals per keyframe at most");
     v("anchor_noise", anchor_noise, "add each scan's feature registration error to its clone (shared by all its pairs)");
     v("pair_sigma_rad", pair_sigma_rad, "error shared by a scan pair's rows, rotation, 1 sigma [rad]");

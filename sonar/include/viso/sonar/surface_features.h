@@ -31,6 +31,14 @@ struct SurfaceFeatureParams {
   // 3.8 with 99 % probability on a plane with independent noise; the default asks for more,
   // as the sonar's errors are not independent).
   double curvature_min_f = 10.0;
+  // Where the quadric passes that test, the feature's normal and its position along it come from
+  // the quadric at the feature (the crossings' mean), not from the neighbourhood's PCA plane
+  // (beam_position only). On a curved neighbourhood the PCA normal is the patch's mean normal,
+  // which the silhouettes of a pillar cut unevenly, and the returns' mean lies inside a convex
+  // surface. Off here (the standalone sonar odometry keeps the PCA plane); the filter's updater
+  // turns it on (SonarUpdaterParams::features). Costs a 6 x 6 fit per feature (about 2 ms per
+  // 256 x 64 scan on this machine).
+  bool quadric_local = false;
   // Voxels aligned with the world frame at the scan's predicted pose instead of the sonar frame
   // (the updater passes the pose). In the sonar frame the voxel boundaries move with the vehicle,
   // so a scan and its keyframe average different pieces of the same surface; on a curved one
@@ -70,6 +78,7 @@ struct SurfaceFeatureParams {
     v("bearing_sigma_rad", bearing_sigma_rad, "sonar bearing noise, 1 sigma [rad]");
     v("max_curvature_per_m", max_curvature_per_m, "largest surface curvature kept [1/m] (0: tangent planes only)");
     v("curvature_min_f", curvature_min_f, "F statistic of the quadric against the plane needed to keep the curvature");
+    v("quadric_local", quadric_local, "on curved neighbourhoods, the feature's normal and position from the local quadric");
     v("beam_position", beam_position,
       "feature position from the returns whose beams cross the voxel (false: the returns inside it)");
     v("world_grid", world_grid, "voxels aligned with the world frame at the predicted pose (false: the sonar frame)");
