@@ -31,19 +31,43 @@ Eigen::Matrix<double, Rows, 6> numeric(const std::function<Eigen::Matrix<double,
   return J;
 }
 
+// Two clones, an extrinsic and two features that are not exactly the same point (E != 0 tests
+// the full Jacobian), with the same normal.
+struct ResidualCase {
+  Pose T_WIk{so3_exp(Vec3(0.1, -0.3, 1.2)), Vec3(1.0, 2.0, -0.5)};
+  Pose T_WIi{so3_exp(Vec3(0.15, -0.25, 1.3)), Vec3(1.3, 2.2, -0.45)};
+  Pose T_ISo{so3_exp(Vec3(1.5, 0.1, -0.2)), Vec3(0.2, 0.05, -0.1)};
+  SurfaceFeature fk, fi;
+  ResidualCase() {
+    fk.p_So = Vec3(4.0, 0.5, 1.0);
+    fk.n_So = Vec3(-0.9, 0.2, -0.3).normalized();
+    fk.cov_So = Vec3(0.01, 0.004, 0.0001).asDiagonal();
+    fi.p_So = Vec3(3.7, 0.3, 1.1);
+    fi.n_So = fk.n_So;
+    fi.cov_So = Vec3(0.002, 0.003, 0.0005).asDiagonal();
+  }
+};
+
+using PlaneFn = PlaneResidual (*)(const Pose&, const Pose&, const Pose&, const SurfaceFeature&, const SurfaceFeature&);
+
+// A plane residual's Jacobians against numerical differentiation, for the features as they are.
+void check_plane_jacobians(PlaneFn plane, const ResidualCase& c) {
+  using V1 = Eigen::Matrix<double, 1, 1>;
+  const PlaneResidual q = plane(c.T_WIk, c.T_WIi, c.T_ISo, c.fk, c.fi);
+  const auto Pk = numeric<1>([&](const Pose& T) -> V1 { return V1(plane(T, c.T_WIi, c.T_ISo, c.fk, c.fi).e); }, c.T_WIk);
+  const auto Pi = numeric<1>([&](const Pose& T) -> V1 { return V1(plane(c.T_WIk, T, c.T_ISo, c.fk, c.fi).e); }, c.T_WIi);
+  const auto Pe = numeric<1>([&](const Pose& T) -> V1 { return V1(plane(c.T_WIk, c.T_WIi, T, c.fk, c.fi).e); }, c.T_ISo);
+  CHECK((q.d_e_d_Tk - Pk).norm() < 1e-6);
+  CHECK((q.d_e_d_Ti - Pi).norm() < 1e-6);
+  CHECK((q.d_e_d_TISo - Pe).norm() < 1e-6);
+}
+
 }  // namespace
 
 TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[sonar][residual]") {
-  const Pose T_WIk(so3_exp(Vec3(0.1, -0.3, 1.2)), Vec3(1.0, 2.0, -0.5));
-  const Pose T_WIi(so3_exp(Vec3(0.15, -0.25, 1.3)), Vec3(1.3, 2.2, -0.45));
-  const Pose T_ISo(so3_exp(Vec3(1.5, 0.1, -0.2)), Vec3(0.2, 0.05, -0.1));
-  SurfaceFeature fk, fi;
-  fk.p_So = Vec3(4.0, 0.5, 1.0);
-  fk.n_So = Vec3(-0.9, 0.2, -0.3).normalized();
-  fk.cov_So = Vec3(0.01, 0.004, 0.0001).asDiagonal();
-  fi.p_So = Vec3(3.7, 0.3, 1.1);  // not exactly the same point: E != 0 tests the full Jacobian
-  fi.n_So = fk.n_So;
-  fi.cov_So = Vec3(0.002, 0.003, 0.0005).asDiagonal();
+  ResidualCase rc;
+  const Pose &T_WIk = rc.T_WIk, &T_WIi = rc.T_WIi, &T_ISo = rc.T_ISo;
+  SurfaceFeature &fk = rc.fk, &fi = rc.fi;
 
   const PointResidual r = point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi);
   CHECK(r.E.isApprox((T_WIk * (T_ISo * fk.p_So)) - (T_WIi * (T_ISo * fi.p_So))));
@@ -57,18 +81,9 @@ TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[so
   // Covariance: the features' covariances moved into W (a rotation keeps the trace).
   CHECK(r.cov.trace() == Approx(fk.cov_So.trace() + fi.cov_So.trace()));
 
-  // Point-to-plane Jacobians against numerical differentiation, for fk as it is at the call.
-  using V1 = Eigen::Matrix<double, 1, 1>;
-  auto check_plane_jacobians = [&](const PlaneResidual& q) {
-    const auto Pk = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T, T_WIi, T_ISo, fk, fi).e); }, T_WIk);
-    const auto Pi = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T, T_ISo, fk, fi).e); }, T_WIi);
-    const auto Pe = numeric<1>([&](const Pose& T) -> V1 { return V1(point_to_plane_residual(T_WIk, T_WIi, T, fk, fi).e); }, T_ISo);
-    CHECK((q.d_e_d_Tk - Pk).norm() < 1e-6);
-    CHECK((q.d_e_d_Ti - Pi).norm() < 1e-6);
-    CHECK((q.d_e_d_TISo - Pe).norm() < 1e-6);
-  };
+  // Point-to-plane Jacobians against numerical differentiation.
   const PlaneResidual q = point_to_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
-  check_plane_jacobians(q);
+  check_plane_jacobians(point_to_plane_residual, rc);
   const Vec3 n_W = T_WIk.R * T_ISo.R * fk.n_So;
   CHECK(q.e == Approx(n_W.dot(r.E)));
   CHECK(q.var == Approx(n_W.dot(r.cov * n_W)));
@@ -82,7 +97,7 @@ TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[so
   const Mat3 M_W = R_WSo * fk.curvature_So * R_WSo.transpose();
   CHECK(c.e == Approx(n_W.dot(r.E) + 0.5 * r.E.dot(M_W * r.E)));
   CHECK(std::abs(c.e - q.e) > 1e-3);  // the curvature term matters at this offset
-  check_plane_jacobians(c);
+  check_plane_jacobians(point_to_plane_residual, rc);
 }
 
 TEST_CASE("sonar residual vanishes for the same world point", "[sonar][residual]") {
@@ -149,24 +164,12 @@ TEST_CASE("the sagitta from the normals' angle matches a cylinder's and is zero 
 }
 
 TEST_CASE("symmetric point-to-plane: Jacobians vs numerical, zero on a cylinder and a sphere", "[sonar][residual]") {
-  const Pose T_WIk(so3_exp(Vec3(0.1, -0.3, 1.2)), Vec3(1.0, 2.0, -0.5));
-  const Pose T_WIi(so3_exp(Vec3(0.15, -0.25, 1.3)), Vec3(1.3, 2.2, -0.45));
-  const Pose T_ISo(so3_exp(Vec3(1.5, 0.1, -0.2)), Vec3(0.2, 0.05, -0.1));
-  SurfaceFeature fk, fi;
-  fk.p_So = Vec3(4.0, 0.5, 1.0);
-  fk.n_So = Vec3(-0.9, 0.2, -0.3).normalized();
-  fk.cov_So = Vec3(0.01, 0.004, 0.0001).asDiagonal();
-  fi.p_So = Vec3(3.7, 0.3, 1.1);
-  fi.n_So = Vec3(-0.8, 0.4, -0.2).normalized();  // another normal: both turn the residual's direction
-  fi.cov_So = Vec3(0.002, 0.003, 0.0005).asDiagonal();
-  using V1 = Eigen::Matrix<double, 1, 1>;
+  ResidualCase rc;
+  rc.fi.n_So = Vec3(-0.8, 0.4, -0.2).normalized();  // another normal: both turn the residual's direction
+  const Pose &T_WIk = rc.T_WIk, &T_WIi = rc.T_WIi, &T_ISo = rc.T_ISo;
+  const SurfaceFeature &fk = rc.fk, &fi = rc.fi;
+  check_plane_jacobians(symmetric_plane_residual, rc);
   const PlaneResidual q = symmetric_plane_residual(T_WIk, T_WIi, T_ISo, fk, fi);
-  const auto Pk = numeric<1>([&](const Pose& T) -> V1 { return V1(symmetric_plane_residual(T, T_WIi, T_ISo, fk, fi).e); }, T_WIk);
-  const auto Pi = numeric<1>([&](const Pose& T) -> V1 { return V1(symmetric_plane_residual(T_WIk, T, T_ISo, fk, fi).e); }, T_WIi);
-  const auto Pe = numeric<1>([&](const Pose& T) -> V1 { return V1(symmetric_plane_residual(T_WIk, T_WIi, T, fk, fi).e); }, T_ISo);
-  CHECK((q.d_e_d_Tk - Pk).norm() < 1e-6);
-  CHECK((q.d_e_d_Ti - Pi).norm() < 1e-6);
-  CHECK((q.d_e_d_TISo - Pe).norm() < 1e-6);
   const PointResidual r = point_to_point_residual(T_WIk, T_WIi, T_ISo, fk, fi);
   const Vec3 nbar_W = (T_WIk.R * T_ISo.R * fk.n_So + T_WIi.R * T_ISo.R * fi.n_So).normalized();
   CHECK(q.e == Approx(nbar_W.dot(r.E)));
