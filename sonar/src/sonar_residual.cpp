@@ -62,6 +62,9 @@ PlaneResidual point_to_plane_residual(const Pose& T_WIk, const Pose& T_WIi, cons
   const Vec3 E_I = T_WIk.R.transpose() * p.E;
   r.d_e_d_TISo.head<3>() += (n_I + M_I * E_I).cross(E_I).transpose();
   r.var = g * p.cov * g.transpose();
+  // k's normal tilts by dn: d e = dn . E.
+  const Mat3 A_k = T_WIk.R * T_ISo.R;
+  r.var += p.E.dot(A_k * f_k.normal_cov_So * A_k.transpose() * p.E);
   if (f_k.curvature_So.isZero()) {
     // Two points of an arc of radius rho with normals theta apart: the second lies
     // rho (1 - cos theta) = |E_t| tan(theta / 2) off the first's tangent plane, E_t = rho sin theta
@@ -97,6 +100,9 @@ PlaneResidual symmetric_plane_residual(const Pose& T_WIk, const Pose& T_WIi, con
   r.d_e_d_TISo.head<3>() +=
       (nk_I.cross(T_WIk.R.transpose() * w_W) + ni_I.cross(T_WIi.R.transpose() * w_W)).transpose();
   r.var = nbar_W.dot(p.cov * nbar_W);
+  // Each normal's tilt dn moves nbar by (I - nbar nbar^T) dn / |m|: d e = w . dn.
+  const Mat3 A_k = T_WIk.R * T_ISo.R, A_i = T_WIi.R * T_ISo.R;
+  r.var += w_W.dot((A_k * f_k.normal_cov_So * A_k.transpose() + A_i * f_i.normal_cov_So * A_i.transpose()) * w_W);
   return r;
 }
 

@@ -30,6 +30,7 @@ namespace {
 struct Quadric {
   bool curved = false;
   Eigen::Matrix<double, 6, 1> c = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();  // of c: sigma^2 A^-1
 };
 
 Quadric fit_quadric(const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint32_t>& order,
@@ -69,6 +70,7 @@ Quadric fit_quadric(const std::vector<Eigen::Vector3f>& pts, const std::vector<s
   const double quad_rss = std::max(zz - q.c.dot(b), 1e-300);
   const double F = (plane_rss - quad_rss) / 3.0 / (quad_rss / std::max(1, n_points - 6));
   q.curved = F > min_f;
+  q.cov = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()) * (quad_rss / std::max(1, n_points - 6));
   return q;
 }
 
@@ -233,6 +235,10 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     int n_pos = n_voxel;
     double var_n = 0.0;  // variance along the normal (beam_position)
     Eigen::Vector3d crossing_d = Eigen::Vector3d::Zero();  // the beams' crossings' mean - o (beam_position)
+    // The PCA normal's tilt: l3 / N along each in-plane axis over that axis' spread.
+    Eigen::Matrix3d normal_cov = Eigen::Matrix3d::Zero();
+    if (ev(1) > 0.0) normal_cov += ev(0) / count * u1 * u1.transpose() / ev(1);
+    if (ev(2) > 0.0) normal_cov += ev(0) / count * u2 * u2.transpose() / ev(2);
     if (prm.beam_position) {
       const BeamPosition bp = beam_position(rel_o, cells, nb, n_nb, grid, cell.key, o_G, o + mean_nb, f.n_So, o);
       // A voxel that the plane crosses in fewer places holds returns pushed in from other
@@ -268,6 +274,12 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
         const double hx = c(1) + 2.0 * c(3) * x + c(4) * y, hy = c(2) + c(4) * x + 2.0 * c(5) * y;
         f.p_So = o + crossing_d + h * f.n_So;
         f.n_So = (f.n_So - hx * u1 - hy * u2).normalized();
+        // The tilt's covariance: the gradient's, J Cov(c) J^T, J = d(hx, hy) / dc.
+        Eigen::Matrix<double, 2, 6> J;
+        J << 0, 1, 0, 2 * x, y, 0, 0, 0, 1, 0, x, 2 * y;
+        Eigen::Matrix<double, 3, 2> U;
+        U << u1, u2;
+        normal_cov = U * (J * quad.cov * J.transpose()) * U.transpose();
       }
     }
     if (T_GSo) {  // back to the sonar frame
@@ -275,6 +287,7 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
       f.p_So = R.transpose() * (f.p_So - T_GSo->p);
       f.n_So = R.transpose() * f.n_So;
       f.curvature_So = R.transpose() * f.curvature_So * R;
+      normal_cov = R.transpose() * normal_cov * R;
       spread = R.transpose() * spread * R;
     }
     const Eigen::Matrix3d noise = sonar_noise_covariance(f.p_So, prm.range_sigma_m, prm.bearing_sigma_rad) / n_pos;
@@ -287,6 +300,7 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     } else {
       f.cov_So = spread + noise;
     }
+    f.normal_cov_So = normal_cov;
     f.num_voxel_points = n_voxel;
     f.num_position_points = n_pos;
     f.num_neighborhood_points = count;

@@ -87,6 +87,16 @@ TEST_CASE("sonar point-to-point and point-to-plane Jacobians vs numerical", "[so
   const Vec3 n_W = T_WIk.R * T_ISo.R * fk.n_So;
   CHECK(q.e == Approx(n_W.dot(r.E)));
   CHECK(q.var == Approx(n_W.dot(r.cov * n_W)));
+  {
+    // A tilt of k's normal by dn changes e by dn . E: its covariance adds E^T C_n E (in W).
+    ResidualCase tilted = rc;
+    const Vec3 t1 = fk.n_So.unitOrthogonal(), t2 = fk.n_So.cross(t1);
+    tilted.fk.normal_cov_So = 4e-4 * t1 * t1.transpose() + 1e-4 * t2 * t2.transpose();
+    const Mat3 A = T_WIk.R * T_ISo.R;
+    const double extra = r.E.dot(A * tilted.fk.normal_cov_So * A.transpose() * r.E);
+    CHECK(extra > 1e-6);
+    CHECK(point_to_plane_residual(T_WIk, T_WIi, T_ISo, tilted.fk, fi).var == Approx(q.var + extra));
+  }
 
   // With the keyframe feature's curvature: the second-order surface distance and its Jacobians
   // (the normal and the curvature both turn with clone k and the extrinsic).

@@ -539,26 +539,29 @@ TEST_CASE("sonar linear system: a corridor's free direction is left to the IMU",
 TEST_CASE("SIO consistency in a corridor: the free direction's covariance grows with its error", "[sonar][updater][nees]") {
   // The test tank without its pillars and boulders: once the vehicle has turned (about 17 s) the
   // sonar sees only the floor and one wall, and the motion along the wall is free. The rows
-  // still claim some of it through the keyframes' normal errors; projected out (max_condition),
-  // the filter's position NEES stays in the band, kept, it climbs above it (8 runs, 30 s, over
-  // the last 10 s: 2.3 against 4.5, rising to 8.4 in the last 2 s; 9.4 and 15.8 with the rows
-  // along the keyframe's normal, whose error the mean normal halves).
+  // claim some of it through the features' normal errors. Two things keep the position
+  // consistent: the normals' covariance in the rows' variance (SurfaceFeature::normal_cov_So),
+  // and the projection of weak directions (max_condition). 8 runs, 30 s, position NEES over the
+  // last 10 s / 2 s: 2.5 / 3.0 with both, 3.1 / 3.7 without the projection; before the normals'
+  // covariance 2.3 with the projection and 4.5 / 8.4 without (with the rows along the keyframe's
+  // normal 9.4 / 15.8).
   const int runs = 8;
   const double hi = filter::chi2_quantile(0.975, 3 * runs) / runs;
-  auto late_position_nees = [&](const SonarUpdaterParams& p) {
+  auto late_position_nees = [&](const SonarUpdaterParams& p, double from_s) {
     const testing::SioNees n = testing::sio_nees(runs, 30.0, p, 3000, true);
     double sum = 0;
     int count = 0;
-    for (std::size_t k = 100; k < n.pos.size(); ++k) sum += n.pos[k], ++count;  // t >= 20 s (5 Hz)
+    for (std::size_t k = static_cast<std::size_t>(from_s * 5); k < n.pos.size(); ++k) sum += n.pos[k], ++count;  // 5 Hz
     REQUIRE(count > 0);
     return sum / count;
   };
-  const double with_projection = late_position_nees(SonarUpdaterParams{});
+  const double with_projection = late_position_nees(SonarUpdaterParams{}, 20.0);
   SonarUpdaterParams off;
   off.max_condition_sio = 0.0;
-  const double without = late_position_nees(off);
+  const double without = late_position_nees(off, 20.0), without_end = late_position_nees(off, 28.0);
   INFO("position NEES over the last 10 s: " << with_projection << " with the projection, " << without
-                                            << " without; band's upper end " << hi);
+                                            << " without (last 2 s " << without_end << "); band's upper end " << hi);
   CHECK(with_projection < hi);
-  CHECK(without > 1.5 * with_projection);
+  CHECK(without < hi);
+  CHECK(without_end < hi);
 }

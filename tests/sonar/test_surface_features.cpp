@@ -243,6 +243,40 @@ TEST_CASE("on a pillar the local quadric gives the normal and the surface at the
   CHECK(std::abs(quad_off) < 1e-3);
 }
 
+TEST_CASE("the PCA normal's stated covariance matches its errors on a plane", "[sonar][features]") {
+  // Per feature, the tilt e of n_So from the true normal against normal_cov_So: e^T C^-1 e is
+  // chi-square with 2 degrees of freedom when C is right. Averaged over the features of 30 scans.
+  // (On the pillar of the test above the quadric's covariance, from its fit's noise alone, is
+  // understated: 12 instead of 2, the quadric's error on a circle not being in it.)
+  std::mt19937 rng(5);
+  Scene sc;
+  const Vec3 n_plane = Vec3(-1.0, 0.3, 0.2).normalized();
+  sc.planes.push_back({n_plane, n_plane.dot(Vec3(5, 0, 0))});
+  const SurfaceFeatureParams prm;
+  double sum = 0.0;
+  int count = 0;
+  for (int k = 0; k < 30; ++k) {
+    const SonarScan s = simulate_scan(sc, Pose(), &rng, 0.01);
+    for (const SurfaceFeature& f : extract_surface_features(s.points_So_m, prm)) {
+      const Vec3 n_true = n_plane.dot(f.n_So) < 0 ? Vec3(-n_plane) : n_plane;
+      const Vec3 t1 = f.n_So.unitOrthogonal(), t2 = f.n_So.cross(t1);
+      const Eigen::Vector2d e(t1.dot(n_true - f.n_So), t2.dot(n_true - f.n_So));
+      Eigen::Matrix2d C;
+      C << t1.dot(f.normal_cov_So * t1), t1.dot(f.normal_cov_So * t2), t2.dot(f.normal_cov_So * t1),
+          t2.dot(f.normal_cov_So * t2);
+      sum += e.dot(C.ldlt().solve(e));
+      ++count;
+    }
+  }
+  REQUIRE(count > 5000);
+  const double mean = sum / count;
+  INFO("mean e^T C^-1 e " << mean << " over " << count << " features");
+  // The features of one scan share returns (27-voxel neighbourhoods overlap), so fewer than
+  // `count` are independent; the bounds hold the stated covariance to within about 1.5x.
+  CHECK(mean > 1.4);
+  CHECK(mean < 3.0);
+}
+
 TEST_CASE("surface curvature on a cylinder and a plane", "[sonar][features]") {
   std::mt19937 rng(4);
   SurfaceFeatureParams prm;

@@ -94,6 +94,8 @@ struct SurfaceFeature {
   // Negative along a direction where the surface bends away from the sonar (a convex object).
   Eigen::Matrix3d curvature_So = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d cov_So = Eigen::Matrix3d::Zero();  // covariance of p_So [m^2] (noise + spread)
+  // Covariance of n_So's tilt [rad^2] (tangential, rank 2), from the fit that gave the normal.
+  Eigen::Matrix3d normal_cov_So = Eigen::Matrix3d::Zero();
   int num_voxel_points = 0;
   int num_neighborhood_points = 0;
   int num_position_points = 0;  // returns whose beams cross the voxel (beam_position), else num_voxel_points
