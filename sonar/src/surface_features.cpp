@@ -30,7 +30,7 @@ namespace {
 struct Quadric {
   bool curved = false;
   Eigen::Matrix<double, 6, 1> c = Eigen::Matrix<double, 6, 1>::Zero();
-  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();  // of c: sigma^2 A^-1
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();  // of c: sigma^2 A^-1 (when curved)
 };
 
 Quadric fit_quadric(const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint32_t>& order,
@@ -68,9 +68,10 @@ Quadric fit_quadric(const std::vector<Eigen::Vector3f>& pts, const std::vector<s
   q.c = ldlt.solve(b);
   if (ldlt.info() != Eigen::Success || !q.c.allFinite()) return Quadric();
   const double quad_rss = std::max(zz - q.c.dot(b), 1e-300);
-  const double F = (plane_rss - quad_rss) / 3.0 / (quad_rss / std::max(1, n_points - 6));
+  const double sigma2 = quad_rss / std::max(1, n_points - 6);  // per point, about the quadric
+  const double F = (plane_rss - quad_rss) / 3.0 / sigma2;
   q.curved = F > min_f;
-  q.cov = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()) * (quad_rss / std::max(1, n_points - 6));
+  if (q.curved) q.cov = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()) * sigma2;
   return q;
 }
 
@@ -235,10 +236,6 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
     int n_pos = n_voxel;
     double var_n = 0.0;  // variance along the normal (beam_position)
     Eigen::Vector3d crossing_d = Eigen::Vector3d::Zero();  // the beams' crossings' mean - o (beam_position)
-    // The PCA normal's tilt: l3 / N along each in-plane axis over that axis' spread.
-    Eigen::Matrix3d normal_cov = Eigen::Matrix3d::Zero();
-    if (ev(1) > 0.0) normal_cov += ev(0) / count * u1 * u1.transpose() / ev(1);
-    if (ev(2) > 0.0) normal_cov += ev(0) / count * u2 * u2.transpose() / ev(2);
     if (prm.beam_position) {
       const BeamPosition bp = beam_position(rel_o, cells, nb, n_nb, grid, cell.key, o_G, o + mean_nb, f.n_So, o);
       // A voxel that the plane crosses in fewer places holds returns pushed in from other
@@ -255,6 +252,10 @@ std::vector<SurfaceFeature> extract_surface_features(const std::vector<Eigen::Ve
       var_n = ev(0) / bp.count + ev(0) / count * tilt;
       crossing_d = bp.mean_crossing_d;
     }
+    // The PCA normal's tilt: l3 / N along each in-plane axis over that axis' spread.
+    Eigen::Matrix3d normal_cov = Eigen::Matrix3d::Zero();
+    if (ev(1) > 0.0) normal_cov += ev(0) / count * u1 * u1.transpose() / ev(1);
+    if (ev(2) > 0.0) normal_cov += ev(0) / count * u2 * u2.transpose() / ev(2);
     if (prm.max_curvature_per_m > 0.0 || (prm.quadric_local && prm.beam_position)) {
       // Fitted only for a voxel that keeps its feature, about the PCA plane.
       const Quadric quad = fit_quadric(pts, order, cells, nb, n_nb, o + mean_nb, f.n_So, u1, u2, ev(0) * count,

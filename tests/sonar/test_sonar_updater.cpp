@@ -547,18 +547,18 @@ TEST_CASE("SIO consistency in a corridor: the free direction's covariance grows 
   // normal 9.4 / 15.8).
   const int runs = 8;
   const double hi = filter::chi2_quantile(0.975, 3 * runs) / runs;
-  auto late_position_nees = [&](const SonarUpdaterParams& p, double from_s) {
-    const testing::SioNees n = testing::sio_nees(runs, 30.0, p, 3000, true);
+  auto position_nees_from = [](const testing::SioNees& n, double from_s) {
     double sum = 0;
     int count = 0;
     for (std::size_t k = static_cast<std::size_t>(from_s * 5); k < n.pos.size(); ++k) sum += n.pos[k], ++count;  // 5 Hz
     REQUIRE(count > 0);
     return sum / count;
   };
-  const double with_projection = late_position_nees(SonarUpdaterParams{}, 20.0);
+  const double with_projection = position_nees_from(testing::sio_nees(runs, 30.0, SonarUpdaterParams{}, 3000, true), 20.0);
   SonarUpdaterParams off;
   off.max_condition_sio = 0.0;
-  const double without = late_position_nees(off, 20.0), without_end = late_position_nees(off, 28.0);
+  const testing::SioNees n_off = testing::sio_nees(runs, 30.0, off, 3000, true);
+  const double without = position_nees_from(n_off, 20.0), without_end = position_nees_from(n_off, 28.0);
   INFO("position NEES over the last 10 s: " << with_projection << " with the projection, " << without
                                             << " without (last 2 s " << without_end << "); band's upper end " << hi);
   CHECK(with_projection < hi);

@@ -36,8 +36,8 @@ struct SurfaceFeatureParams {
   // (beam_position only). On a curved neighbourhood the PCA normal is the patch's mean normal,
   // which the silhouettes of a pillar cut unevenly, and the returns' mean lies inside a convex
   // surface. Off here (the standalone sonar odometry keeps the PCA plane); the filter's updater
-  // turns it on (SonarUpdaterParams::features). Costs a 6 x 6 fit per feature (about 2 ms per
-  // 256 x 64 scan on this machine).
+  // turns it on (SonarUpdaterParams::features). Costs a 6 x 6 fit per kept feature (about
+  // 0.6 ms per 256 x 64 scan on this machine).
   bool quadric_local = false;
   // Voxels aligned with the world frame at the scan's predicted pose instead of the sonar frame
   // (the updater passes the pose). In the sonar frame the voxel boundaries move with the vehicle,
