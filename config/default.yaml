@@ -15,9 +15,11 @@ filter:  # MSCKF core: IMU propagation, initialisation, zero-velocity updates
   imu_bias_walk_scale: 1  # scale of the bias random walks
   init:  # static initialisation
     window_s: 1  # length of the still window, s
-    max_accel_std: 0.05  # still if accel std per axis below, m/s^2
-    max_gyro_std: 0.01  # still if gyro std per axis below, rad/s
+    max_accel_std: 0.05  # still if the low-passed accel std per axis is below, m/s^2
+    max_gyro_std: 0.01  # still if the low-passed gyro std per axis is below, rad/s
     max_gyro_mean: 0.1  # still if |mean gyro| below, rad/s
+    lowpass_hz: 5  # stillness is judged on the IMU low-passed below this, Hz: vibration above it is averaged out (0: raw)
+    noise_margin: 2  # the still limits are at least this many times the std of the IMU's white noise after the low-pass
     fallback_after_s: 5  # initialise while moving after this long (0: never)
     sigma_roll_pitch_rad: 0.01  # prior sigma of roll/pitch
     sigma_yaw_rad: 0.0001  # prior sigma of yaw
@@ -37,6 +39,9 @@ filter:  # MSCKF core: IMU propagation, initialisation, zero-velocity updates
     rate_hz: 10  # maximum update rate, Hz
     chi2_probability: 0.95  # gate probability
     delay_s: 0.05  # update time behind the newest IMU sample, s
+    vibration_window_s: 0.5  # window of the low-passed test that, with the camera seeing its features still, allows ZUPTs while the IMU vibrates, s (0: none)
+    vibration_max_accel_std: 0.2  # while vibrating: still if the low-passed accel std per axis is below, m/s^2
+    vibration_max_gyro_std: 0.02  # while vibrating: still if the low-passed gyro std per axis is below, rad/s
 frontend:  # stereo visual front-end
   use_clahe: true  # contrast-limited adaptive histogram equalisation of both images
   clahe_clip_limit: 2  # CLAHE clip limit

@@ -72,6 +72,7 @@ void System::on_imu(const ImuSample& s) {
     }
   }
   counts_.zupts = filter_.zupt_count();
+  counts_.zupts_vibrating = filter_.zupt_vibration_count();
 }
 
 void System::on_frame(const StereoFrame& f) {
@@ -88,13 +89,14 @@ void System::on_frame(const StereoFrame& f) {
   }
   if (!filter_.initialized()) ++counts_.frames_before_init;
   visual_->process(filter_, f);
-  if (image_motion_ && !filter_.initialized()) note_image_motion();
+  if (image_motion_) filter_.initialized() ? note_camera_still() : note_image_motion();
   counts_.features_tracked += static_cast<long long>(visual_->last_tracks().observations.size());
   const auto& st = visual_->stats();
   counts_.visual_updates = st.updates;
   counts_.visual_gated = st.gated_out;
   counts_.visual_gate_full_tests = visual_->msckf().gate_full_tests();
   counts_.visual_failed = st.failed;
+  counts_.visual_no_parallax = st.no_parallax;
   for (const Event& e : visual_->new_events()) emit(e);
   if (!filter_.initialized()) return;
   if (calib_ && !calib_->done())
@@ -122,6 +124,16 @@ void System::note_image_motion() {
   note.t_to_ns = m->t_to_ns;
   note.reason = buf;
   filter_.note_motion(note);
+}
+
+void System::note_camera_still() {
+  // After initialisation, features that stayed put over the ZUPT's vibration window let the
+  // filter apply zero-velocity updates on a vibrating IMU (ZuptParams::vibration_window_s).
+  const double window_s = config_.filter.zupt.vibration_window_s;
+  if (!(window_s > 0.0) || !config_.filter.zupt.enabled) return;
+  image_motion_->add(visual_->last_tracks(), window_s);
+  const std::optional<vision::ImageMotion> m = image_motion_->motion();
+  if (m && m->median_px <= image_motion_->params().max_median_px) filter_.note_still(m->t_oldest_ns, m->t_to_ns);
 }
 
 void System::on_scan(const SonarScan& s) {

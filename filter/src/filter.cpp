@@ -206,7 +206,11 @@ void Filter::try_zupt() {
   const double g_std = (sg2 / n - gm.cwiseProduct(gm)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
   // Fixed thresholds: an IMU-only detector cannot tell slow smooth motion from standing still, so
   // they stay tight (a noisy IMU then simply gets fewer ZUPTs; the chi2 gate guards the rest).
-  if (a_std > z.max_accel_std || g_std > z.max_gyro_std) return;
+  double extra_var = 0.0;
+  if (a_std > z.max_accel_std || g_std > z.max_gyro_std) {
+    extra_var = vibration_zupt_var(t_new, t_upd);
+    if (extra_var < 0.0) return;
+  }
   if (!propagate_to(t_upd)) return;
   last_zupt_ns_ = t_upd;
   // Measurement v_IinW = 0: H = [0 0 I 0 0], r = 0 - v.
@@ -215,9 +219,64 @@ void Filter::try_zupt() {
   ls.H = Eigen::MatrixXd::Zero(3, 15);
   ls.H.block<3, 3>(0, ImuBlock::kV).setIdentity();
   ls.r = -state_->imu().value.v_IinW;
-  ls.noise_var = z.sigma_velocity_mps * z.sigma_velocity_mps;
+  ls.noise_var = z.sigma_velocity_mps * z.sigma_velocity_mps + extra_var;
   const UpdateResult r = update(ls, chi2_quantile(z.chi2_probability, 3));
   if (r.applied) ++zupt_count_;
+  if (r.applied && extra_var > 0.0) ++zupt_vibration_count_;
+}
+
+double Filter::vibration_zupt_var(TimeNs t_new, TimeNs t_upd) const {
+  const ZuptParams& z = params_.zupt;
+  if (!(z.vibration_window_s > 0.0)) return -1.0;
+  const TimeNs t0 = t_new - static_cast<TimeNs>(z.vibration_window_s * 1e9);
+  if (buffer_.oldest_ns() > t0) return -1.0;
+  // The camera saw its features still over (most of) the window, up to the update's time.
+  if (still_to_ns_ < t_upd - static_cast<TimeNs>(0.1e9) ||
+      still_from_ns_ > t0 + static_cast<TimeNs>(0.5 * z.vibration_window_s * 1e9))
+    return -1.0;
+  std::vector<const ImuSample*> win;
+  for (const ImuSample& s : buffer_.samples())
+    if (s.t_ns >= t0) win.push_back(&s);
+  const int n = static_cast<int>(win.size());
+  const double rate_hz = (n - 1) / z.vibration_window_s;
+  const int box = params_.init.lowpass_hz > 0.0
+                      ? std::max(1, static_cast<int>(std::lround(rate_hz / (2.0 * params_.init.lowpass_hz))))
+                      : 1;
+  if (n < 4 * box) return -1.0;
+  Vec3 sa = Vec3::Zero(), sa2 = Vec3::Zero();
+  for (const ImuSample* s : win) sa += s->accel_mps2, sa2 += s->accel_mps2.cwiseProduct(s->accel_mps2);
+  const Vec3 am = sa / n;
+  const double a_std_raw = (sa2 / n - am.cwiseProduct(am)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
+  // Vibrating: far more high-frequency energy than the white noise. Without it the raw test
+  // failed because of motion, which the low-pass would not remove.
+  const double sa_white = noise_.accelerometer_noise_density * std::sqrt(rate_hz);
+  if (!(a_std_raw > params_.init.noise_margin * sa_white)) return -1.0;
+  const LowPassStats lp = lowpass_std(win, box);
+  const double lim_a = std::max(z.vibration_max_accel_std, params_.init.noise_margin * sa_white * lp.noise_gain);
+  const double lim_g = std::max(z.vibration_max_gyro_std, params_.init.noise_margin * noise_.gyroscope_noise_density *
+                                                              std::sqrt(rate_hz) * lp.noise_gain);
+  if (lp.accel.maxCoeff() > lim_a || lp.gyro.maxCoeff() > lim_g) return -1.0;
+  // The vibration's velocity: the integral of the zero-mean accel, its linear trend removed
+  // (what is left of a constant bias), std per axis; the largest is added as measurement noise.
+  const double dt = 1.0 / rate_hz;
+  std::vector<Vec3> v(n);
+  Vec3 acc = Vec3::Zero();
+  for (int i = 0; i < n; ++i) {
+    acc += (win[i]->accel_mps2 - am) * dt;
+    v[i] = acc;
+  }
+  double st = 0.0, stt = 0.0;
+  Vec3 sv = Vec3::Zero(), stv = Vec3::Zero();
+  for (int i = 0; i < n; ++i) st += i, stt += double(i) * i, sv += v[i], stv += double(i) * v[i];
+  const double den = n * stt - st * st;
+  const Vec3 slope = (n * stv - st * sv) / den, icpt = (sv - slope * st) / n;
+  Vec3 q = Vec3::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Vec3 e = v[i] - icpt - slope * i;
+    q += e.cwiseProduct(e);
+  }
+  const double sigma_vib = (q / n).cwiseSqrt().maxCoeff();
+  return sigma_vib * sigma_vib;
 }
 
 }  // namespace viso::filter

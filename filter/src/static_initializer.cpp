@@ -1,7 +1,10 @@
 #include "viso/filter/static_initializer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <vector>
 
 namespace viso::filter {
 namespace {
@@ -13,6 +16,46 @@ std::string fmt(const char* f, double a, double b) {
 }
 
 }  // namespace
+
+LowPassStats lowpass_std(const std::vector<const ImuSample*>& win, int box) {
+  // Two box averages of `box` samples in cascade (a triangle of 2 box - 1 taps): its side lobes
+  // are the square of one box's, -27 dB, so a 20 Hz vibration is attenuated 100-fold by a 5 Hz
+  // low-pass while motion below 2 Hz passes unchanged.
+  LowPassStats out;
+  const int n = static_cast<int>(win.size());
+  const int m = n - 2 * (box - 1);
+  if (m < 2) return out;
+  std::vector<Vec3> a1(n - box + 1), g1(n - box + 1);
+  Vec3 sa = Vec3::Zero(), sg = Vec3::Zero();
+  for (int i = 0; i < n; ++i) {
+    sa += win[i]->accel_mps2;
+    sg += win[i]->gyro_radps;
+    if (i >= box) sa -= win[i - box]->accel_mps2, sg -= win[i - box]->gyro_radps;
+    if (i >= box - 1) a1[i - box + 1] = sa / box, g1[i - box + 1] = sg / box;
+  }
+  Vec3 ma = Vec3::Zero(), mg = Vec3::Zero(), qa = Vec3::Zero(), qg = Vec3::Zero();
+  sa.setZero(), sg.setZero();
+  for (int i = 0; i < static_cast<int>(a1.size()); ++i) {
+    sa += a1[i];
+    sg += g1[i];
+    if (i >= box) sa -= a1[i - box], sg -= g1[i - box];
+    if (i < box - 1) continue;
+    const Vec3 a2 = sa / box, g2 = sg / box;
+    ma += a2, mg += g2;
+    qa += a2.cwiseProduct(a2), qg += g2.cwiseProduct(g2);
+  }
+  ma /= m, mg /= m;
+  out.accel = (qa / m - ma.cwiseProduct(ma)).cwiseMax(0.0).cwiseSqrt();
+  out.gyro = (qg / m - mg.cwiseProduct(mg)).cwiseMax(0.0).cwiseSqrt();
+  // White noise of unit std through the triangle: the square root of the sum of its squared taps.
+  double h2 = 0.0;
+  for (int k = 1 - box; k <= box - 1; ++k) {
+    const double h = static_cast<double>(box - std::abs(k)) / (static_cast<double>(box) * box);
+    h2 += h * h;
+  }
+  out.noise_gain = std::sqrt(h2);
+  return out;
+}
 
 InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs first_sample_ns,
                                              const MotionNote& note) const {
@@ -27,35 +70,42 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
     res.reason = "waiting for a full still window";
     return res;
   }
-  Vec3 sa = Vec3::Zero(), sg = Vec3::Zero(), sa2 = Vec3::Zero(), sg2 = Vec3::Zero();
-  int n = 0;
-  for (const ImuSample& s : buffer.samples()) {
-    if (s.t_ns < t0) continue;
-    sa += s.accel_mps2;
-    sg += s.gyro_radps;
-    sa2 += s.accel_mps2.cwiseProduct(s.accel_mps2);
-    sg2 += s.gyro_radps.cwiseProduct(s.gyro_radps);
-    ++n;
+  std::vector<const ImuSample*> win;
+  for (const ImuSample& s : buffer.samples())
+    if (s.t_ns >= t0) win.push_back(&s);
+  const int n = static_cast<int>(win.size());
+  Vec3 sa = Vec3::Zero(), sg = Vec3::Zero(), sa2 = Vec3::Zero();
+  for (const ImuSample* s : win) {
+    sa += s->accel_mps2;
+    sg += s->gyro_radps;
+    sa2 += s->accel_mps2.cwiseProduct(s->accel_mps2);
   }
   const Vec3 a_mean = sa / n, g_mean = sg / n;
-  const Vec3 a_std = (sa2 / n - a_mean.cwiseProduct(a_mean)).cwiseMax(0.0).cwiseSqrt();
-  const Vec3 g_std = (sg2 / n - g_mean.cwiseProduct(g_mean)).cwiseMax(0.0).cwiseSqrt();
-  // Fixed limits: a vehicle taken as still while it moves starts with a wrong velocity under a
-  // tight prior (docs/tuning.md, "filter"), so a limit never widens with the IMU's noise; an IMU
-  // whose white noise alone comes within 80 % of a limit is told so, and the fallback starts it.
+  const Vec3 a_std_raw = (sa2 / n - a_mean.cwiseProduct(a_mean)).cwiseMax(0.0).cwiseSqrt();
+  // Stillness is judged on the low-passed signals (docs/tuning.md, "filter"): vibration of
+  // rotors, thrusters or a pump is high-frequency with a zero mean, motion is low-frequency.
   const double rate_hz = (n - 1) / params_.window_s;
-  const double sa_d = noise_.accelerometer_noise_density * std::sqrt(rate_hz);
-  const double sg_d = noise_.gyroscope_noise_density * std::sqrt(rate_hz);
+  const int box =
+      params_.lowpass_hz > 0.0 ? std::max(1, static_cast<int>(std::lround(rate_hz / (2.0 * params_.lowpass_hz)))) : 1;
+  if (n < 4 * box) {
+    res.reason = "waiting for a full still window";
+    return res;
+  }
+  const LowPassStats lp = lowpass_std(win, box);
+  // A limit never falls below what the IMU's own white noise gives after the low-pass
+  // (noise_margin times its std), and never widens beyond it: slow smooth motion passes any IMU
+  // test, and a vehicle taken as still while it moves starts with a wrong velocity.
+  const double sa_lp = noise_.accelerometer_noise_density * std::sqrt(rate_hz) * lp.noise_gain;
+  const double sg_lp = noise_.gyroscope_noise_density * std::sqrt(rate_hz) * lp.noise_gain;
+  const double lim_a = std::max(params_.max_accel_std, params_.noise_margin * sa_lp);
+  const double lim_g = std::max(params_.max_gyro_std, params_.noise_margin * sg_lp);
+  const std::string band = params_.lowpass_hz > 0.0 ? fmt(" (below %.0f Hz)", params_.lowpass_hz, 0.0) : "";
   std::string moving;
-  if (a_std.maxCoeff() > params_.max_accel_std) {
-    moving = fmt("moving: accel std %.3f m/s^2 > %.3f", a_std.maxCoeff(), params_.max_accel_std);
-    if (sa_d > 0.8 * params_.max_accel_std)
-      moving += fmt(" (the accelerometer's white noise alone is %.3f m/s^2 at %.0f Hz)", sa_d, rate_hz);
-  } else if (g_std.maxCoeff() > params_.max_gyro_std) {
-    moving = fmt("moving: gyro std %.4f rad/s > %.4f", g_std.maxCoeff(), params_.max_gyro_std);
-    if (sg_d > 0.8 * params_.max_gyro_std)
-      moving += fmt(" (the gyroscope's white noise alone is %.4f rad/s at %.0f Hz)", sg_d, rate_hz);
-  } else if (g_mean.norm() > params_.max_gyro_mean)
+  if (lp.accel.maxCoeff() > lim_a)
+    moving = fmt("moving: accel std %.3f m/s^2 > %.3f", lp.accel.maxCoeff(), lim_a) + band;
+  else if (lp.gyro.maxCoeff() > lim_g)
+    moving = fmt("moving: gyro std %.4f rad/s > %.4f", lp.gyro.maxCoeff(), lim_g) + band;
+  else if (g_mean.norm() > params_.max_gyro_mean)
     moving = fmt("moving: mean rotation %.3f rad/s > %.3f", g_mean.norm(), params_.max_gyro_mean);
   else if (a_mean.norm() < 5.0 || a_mean.norm() > 15.0)
     moving = fmt("accel norm %.2f m/s^2 is not gravity (limit %.0f..15)", a_mean.norm(), 5.0);
@@ -80,7 +130,8 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
     sig << params_.sigma_roll_pitch_rad, params_.sigma_roll_pitch_rad, params_.sigma_yaw_rad,
         Vec3::Constant(params_.sigma_position_m), Vec3::Constant(params_.sigma_velocity_mps),
         Vec3::Constant(params_.sigma_gyro_bias), Vec3::Constant(params_.sigma_accel_bias);
-    res.reason = "still for " + fmt("%.2f s (accel std %.4f m/s^2)", params_.window_s, a_std.maxCoeff());
+    res.reason = "still for " + fmt("%.2f s (accel std %.4f m/s^2", params_.window_s, lp.accel.maxCoeff()) +
+                 fmt(" below %.0f Hz, %.3f m/s^2 in all)", params_.lowpass_hz, a_std_raw.maxCoeff());
   } else {
     res.x.b_g.setZero();
     res.x.b_a.setZero();

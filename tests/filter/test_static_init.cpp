@@ -1,6 +1,7 @@
 // Static initialiser on a still and a moving synthetic IMU stream; a still sequence yields poses
 // that stay put (<= 1 cm over 5 s) through the IMU-rate pose feed.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <random>
 
 #include "viso/filter/filter.h"
@@ -128,38 +129,99 @@ TEST_CASE("static initialiser refuses while moving, and its fallback", "[filter]
   }
 }
 
-TEST_CASE("static initialiser: an IMU too noisy for the still limits is told so and falls back", "[filter][init]") {
-  // A cheap MEMS IMU, 5x EuRoC's accel and gyro noise densities: at 200 Hz the accel's white
-  // noise alone has a std of 0.14 m/s^2 per axis, three times the still limit. The limit does not
-  // widen with the noise (an IMU-only test cannot tell slow motion from standing still); the
-  // refusal says why, and the fallback starts the filter with its wide priors.
+TEST_CASE("static initialiser: the still limits follow the IMU's own noise after the low-pass", "[filter][init]") {
+  // A cheap MEMS IMU, 5x EuRoC's densities: at 200 Hz its accel's white noise alone has a std of
+  // 0.14 m/s^2, three times max_accel_std, but 0.026 m/s^2 after the 5 Hz low-pass: it starts
+  // from stillness at the first full window, as a good IMU does.
+  FilterParams fp;
+  for (double scale : {5.0, 30.0}) {
+    ImuNoise noisy;
+    noisy.accelerometer_noise_density *= scale;
+    noisy.gyroscope_noise_density *= scale;
+    const Mat3 R_true = so3_exp(Vec3(-0.04, 0.06, 1.2));
+    const Vec3 bg(0.002, 0.001, -0.003);
+    const auto still = still_imu(3.0, R_true, bg, Vec3::Zero(), noisy, 3);
+    Filter f(fp, noisy);
+    const InitTrace tr = feed_all(f, still);
+    INFO("noise x" << scale << ": " << tr.last_refusal << " / " << f.init_status());
+    REQUIRE(f.initialized());
+    CHECK(f.init_status().find("still for") == 0);
+    CHECK(ns_to_sec(tr.t_init_ns - still.front().t_ns) == Approx(fp.init.window_s).margin(0.02));
+    // Gravity from 200 samples of scale x 0.028 m/s^2 noise: 2e-4 rad per unit scale, 4 sigma.
+    const Vec3 z_est = f.state().imu().value.R_WI.transpose() * Vec3::UnitZ();
+    const Vec3 z_true = R_true.transpose() * Vec3::UnitZ();
+    CHECK(std::acos(std::min(1.0, z_est.dot(z_true))) < 4.0 * scale * 0.028 / std::sqrt(200.0) / 9.81 + 1e-4);
+  }
+  // The limit widens only as far as the noise needs: with 30x noise (0.85 m/s^2 raw, 0.16 after
+  // the low-pass, limit 0.31) a sway of 1 m/s^2 at 1 Hz (std 0.71 over any 1 s window) is
+  // motion, and is refused.
   ImuNoise noisy;
-  noisy.accelerometer_noise_density *= 5.0;
-  noisy.gyroscope_noise_density *= 5.0;
-  const Mat3 R_true = so3_exp(Vec3(-0.04, 0.06, 1.2));
-  const Vec3 bg(0.002, 0.001, -0.003);
-  const auto still = still_imu(8.0, R_true, bg, Vec3::Zero(), noisy, 3);
-  FilterParams fp;  // default: fallback after 5 s
-  Filter f(fp, noisy);
-  const InitTrace tr = feed_all(f, still);
-  const TimeNs t_init = tr.t_init_ns;
-  const std::string& refusal = tr.last_refusal;
-  INFO(refusal);
-  CHECK(refusal.find("moving: accel std") != std::string::npos);
-  CHECK(refusal.find("white noise alone is 0.14") != std::string::npos);
-  REQUIRE(f.initialized());
-  CHECK(ns_to_sec(t_init - still.front().t_ns) == Approx(fp.init.fallback_after_s).margin(0.01));
-  CHECK(f.init_status().find("fallback") != std::string::npos);
-  // Gravity from 200 samples of 0.14 m/s^2 noise: the direction to about 1e-3 rad.
-  const Vec3 z_est = f.state().imu().value.R_WI.transpose() * Vec3::UnitZ();
-  const Vec3 z_true = R_true.transpose() * Vec3::UnitZ();
-  CHECK(std::acos(std::min(1.0, z_est.dot(z_true))) < 3e-3);
-  CHECK(std::sqrt(f.state().covariance()(6, 6)) == Approx(fp.init.fallback_sigma_velocity_mps).epsilon(0.05));
-  // EuRoC's noise on the same window is not worth a hint.
-  Filter g(fp, ImuNoise{});
-  for (std::size_t k = 0; k < 300; ++k) g.feed_imu(still[k]);
-  CHECK(g.init_status().find("moving: accel std") != std::string::npos);
-  CHECK(g.init_status().find("white noise") == std::string::npos);
+  noisy.accelerometer_noise_density *= 30.0;
+  noisy.gyroscope_noise_density *= 30.0;
+  auto sway = still_imu(4.0, Mat3::Identity(), Vec3::Zero(), Vec3::Zero(), noisy, 5);
+  for (ImuSample& s : sway) s.accel_mps2.x() += std::sin(2.0 * M_PI * ns_to_sec(s.t_ns));
+  fp.init.fallback_after_s = 0.0;
+  Filter g(fp, noisy);
+  const InitTrace tr = feed_all(g, sway);
+  INFO(tr.last_refusal);
+  CHECK_FALSE(g.initialized());
+  CHECK(tr.last_refusal.find("moving: accel std") == 0);
+}
+
+TEST_CASE("static initialiser: a still start on a vibrating vehicle initialises within 1 s", "[filter][init]") {
+  // Rotor vibration as on the real EuRoC recording (accel std 1.1 m/s^2, gyro 0.08 rad/s, at
+  // 17-21 Hz) and a thruster's (0.4 m/s^2 at 45 Hz): zero mean, so the low-passed window is
+  // still; the raw std is 20-40 times the old fixed limit.
+  struct Vib {
+    double accel_mps2, gyro_radps, hz;
+  };
+  for (const Vib& vib : {Vib{1.55, 0.11, 18.0}, Vib{0.55, 0.02, 45.0}}) {
+    const ImuNoise noise;
+    const Mat3 R_true = so3_exp(Vec3(0.3, -0.2, 0.4));
+    const Vec3 bg(0.001, -0.004, 0.08);  // EuRoC's z gyro bias is 0.08 rad/s
+    auto imu = still_imu(3.0, R_true, bg, Vec3::Zero(), noise, 11);
+    for (ImuSample& s : imu) {
+      const double t = ns_to_sec(s.t_ns);
+      for (int k = 0; k < 3; ++k) {
+        const double f_hz = vib.hz * (1.0 + 0.08 * (k - 1)), ph = 1.3 * k;
+        s.accel_mps2[k] += vib.accel_mps2 * std::sin(2.0 * M_PI * f_hz * t + ph);
+        s.gyro_radps[k] += vib.gyro_radps * std::sin(2.0 * M_PI * f_hz * t + 0.7 + ph);
+      }
+    }
+    FilterParams fp;
+    fp.init.fallback_after_s = 0.0;
+    Filter f(fp, noise);
+    const InitTrace tr = feed_all(f, imu);
+    INFO(vib.hz << " Hz: " << tr.last_refusal << " / " << f.init_status());
+    REQUIRE(f.initialized());
+    CHECK(ns_to_sec(tr.t_init_ns - imu.front().t_ns) <= fp.init.window_s + 0.02);
+    // A sinusoid of amplitude A averaged over 1 s leaves at most A / (pi f): 0.03 m/s^2 at 18 Hz.
+    const Vec3 z_est = f.state().imu().value.R_WI.transpose() * Vec3::UnitZ();
+    const Vec3 z_true = R_true.transpose() * Vec3::UnitZ();
+    CHECK(std::acos(std::min(1.0, z_est.dot(z_true))) < vib.accel_mps2 / (M_PI * vib.hz) / 9.81 + 1e-3);
+    CHECK((f.state().imu().value.b_g - bg).norm() < vib.gyro_radps / (M_PI * vib.hz) * 2.0 + 5e-4);
+  }
+}
+
+TEST_CASE("lowpass_std: white noise gain, and vibration against motion", "[filter][init]") {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> N(0, 1);
+  const int box = 20, n = 40000;  // 200 Hz, 5 Hz
+  std::vector<ImuSample> v(n);
+  for (int i = 0; i < n; ++i) v[i].accel_mps2 = Vec3(N(rng), N(rng), N(rng));
+  std::vector<const ImuSample*> w;
+  for (const auto& s : v) w.push_back(&s);
+  const LowPassStats white = lowpass_std(w, box);
+  // The triangle of 39 taps: sum h^2 = (2 box^2 + 1) / (3 box^3).
+  CHECK(white.noise_gain == Approx(std::sqrt((2.0 * box * box + 1) / (3.0 * box * box * box))).epsilon(1e-12));
+  for (int k = 0; k < 3; ++k) CHECK(white.accel[k] == Approx(white.noise_gain).epsilon(0.05));
+  // A 20 Hz sinusoid keeps under 1/50 of its std, a 1 Hz one over 90 %.
+  for (double hz : {20.0, 1.0}) {
+    for (int i = 0; i < n; ++i) v[i].accel_mps2 = Vec3::Constant(std::sin(2.0 * M_PI * hz * i / 200.0));
+    const double ratio = lowpass_std(w, box).accel.x() / std::sqrt(0.5);
+    INFO(hz << " Hz: " << ratio);
+    CHECK((hz > 10 ? ratio < 0.02 : ratio > 0.9));
+  }
 }
 
 TEST_CASE("static initialiser: another sensor's motion note refuses the still windows it overlaps", "[filter][init]") {
@@ -181,4 +243,45 @@ TEST_CASE("static initialiser: another sensor's motion note refuses the still wi
   REQUIRE(f.initialized());
   // The first 1 s window that starts after the noted motion ends at 102.5 s.
   CHECK(ns_to_sec(t_init) == Approx(102.5).margin(0.01));
+}
+
+TEST_CASE("zero-velocity updates on a vibrating IMU: with the camera's stillness, guarded by the low-pass",
+          "[filter][init][zupt]") {
+  const ImuNoise noise;
+  auto imu = still_imu(6.0, so3_exp(Vec3(0.1, 0.2, 0.0)), Vec3(0.002, 0.0, 0.01), Vec3::Zero(), noise, 21);
+  for (ImuSample& s : imu) {
+    const double t = ns_to_sec(s.t_ns);
+    for (int k = 0; k < 3; ++k) {
+      s.accel_mps2[k] += 1.55 * std::sin(2.0 * M_PI * 18.0 * (1.0 + 0.08 * (k - 1)) * t + 1.3 * k);
+      s.gyro_radps[k] += 0.05 * std::sin(2.0 * M_PI * 18.0 * (1.0 + 0.08 * (k - 1)) * t + 0.4 + 1.3 * k);
+    }
+  }
+  // camera_still: the camera saw its features still since the start; sway: a 2 Hz motion it missed.
+  auto run = [&](bool camera_still, double sway_mps2, double* drift_m) {
+    Filter f(FilterParams(), noise);
+    std::vector<PoseOutput> poses;
+    f.set_pose_callback([&](const PoseOutput& o) { poses.push_back(o); });
+    for (ImuSample s : imu) {
+      s.accel_mps2.y() += sway_mps2 * std::sin(2.0 * M_PI * 2.0 * ns_to_sec(s.t_ns));
+      f.feed_imu(s);
+      if (camera_still && f.initialized()) f.note_still(imu.front().t_ns, s.t_ns);
+    }
+    REQUIRE(f.initialized());
+    *drift_m = (poses.back().T_WI.p - poses.front().T_WI.p).norm();
+    return std::make_pair(f.zupt_count(), f.zupt_vibration_count());
+  };
+  double drift = 0.0;
+  // No camera: the raw test fails on the vibration, and nothing else may claim stillness.
+  CHECK(run(false, 0.0, &drift).first == 0);
+  // The camera's stillness: ZUPTs at their 10 Hz rate from 0.5 s after initialisation on.
+  const auto with_camera = run(true, 0.0, &drift);
+  CHECK(with_camera.first == with_camera.second);
+  CHECK(with_camera.second >= 40);
+  // The vibration's own velocity (1.55 / (2 pi 18) = 1.4 cm/s amplitude) bounds what each
+  // update can pin; 5 s of them keep the IMU-only drift under a centimetre.
+  INFO("drift " << drift);
+  CHECK(drift < 0.01);
+  // A low-frequency motion the camera missed (1 m/s^2 at 2 Hz, 8 cm/s: about 0.4 m/s^2 std after
+  // the low-pass over the window's 0.3 s it leaves) is not vibration: the guard (0.2) refuses it.
+  CHECK(run(true, 1.0, &drift).second == 0);
 }

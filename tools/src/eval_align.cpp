@@ -82,6 +82,31 @@ Sim3 align_posyaw(const std::vector<Vec3>& x_est, const std::vector<Vec3>& y_ref
   return T;
 }
 
+Sim3 align_by_orientation(const std::vector<Pose>& T_est, const std::vector<Pose>& T_ref, bool yaw_only) {
+  if (T_est.size() != T_ref.size() || T_est.empty())
+    throw InputError("alignment by orientation: needs equal, non-zero pose counts");
+  Mat3 M = Mat3::Zero();
+  Vec3 mu_x = Vec3::Zero(), mu_y = Vec3::Zero();
+  for (size_t i = 0; i < T_est.size(); ++i) {
+    M += T_ref[i].R * T_est[i].R.transpose();
+    mu_x += T_est[i].p, mu_y += T_ref[i].p;
+  }
+  mu_x /= static_cast<double>(T_est.size()), mu_y /= static_cast<double>(T_est.size());
+  Sim3 T;
+  if (yaw_only) {
+    // max over theta of tr(Rz(theta)^T M): tan(theta) = (M10 - M01) / (M00 + M11).
+    T.R = Eigen::AngleAxisd(std::atan2(M(1, 0) - M(0, 1), M(0, 0) + M(1, 1)), Vec3::UnitZ()).toRotationMatrix();
+  } else {
+    // The rotation nearest M in the Frobenius norm (its polar factor).
+    Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Mat3 S = Mat3::Identity();
+    if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) S(2, 2) = -1.0;
+    T.R = svd.matrixU() * S * svd.matrixV().transpose();
+  }
+  T.t = mu_y - T.R * mu_x;
+  return T;
+}
+
 Sim3 estimate_alignment(const std::vector<Vec3>& x_est, const std::vector<Vec3>& y_ref, Alignment a) {
   switch (a) {
     case Alignment::kSE3: return umeyama(x_est, y_ref, false);
@@ -149,7 +174,22 @@ PairedTrajectories pair_and_align(const Trajectory& ref, const Trajectory& est, 
     x[k] = est.poses[a.est_index[k]].T_WB.p;
     y[k] = ref.poses[a.ref_index[k]].T_WB.p;
   }
-  out.T_ref_est = estimate_alignment(x, y, alignment);
+  const Vec3 mu_y = mean_of(y);
+  double spread2 = 0.0;
+  for (const Vec3& v : y) spread2 += (v - mu_y).squaredNorm();
+  const double spread_m = std::sqrt(spread2 / static_cast<double>(y.size()));
+  if ((alignment == Alignment::kSE3 || alignment == Alignment::kPosYaw) &&
+      spread_m < kMinSpreadForPositionAlignment_m) {
+    std::vector<Pose> Te(a.size()), Tr(a.size());
+    for (size_t k = 0; k < a.size(); ++k) {
+      Te[k] = est.poses[a.est_index[k]].T_WB;
+      Tr[k] = ref.poses[a.ref_index[k]].T_WB;
+    }
+    out.T_ref_est = align_by_orientation(Te, Tr, alignment == Alignment::kPosYaw);
+    out.by_orientation = true;
+  } else {
+    out.T_ref_est = estimate_alignment(x, y, alignment);
+  }
   out.t_ns.resize(a.size());
   out.T_ref.resize(a.size());
   out.T_est.resize(a.size());

@@ -97,6 +97,7 @@ nlohmann::json to_json(const MethodResult& m, bool with_series) {
   const Sim3& A = m.paired.T_ref_est;
   j["alignment"] = {
       {"kind", alignment_name(m.paired.alignment)},
+      {"by_orientation", m.paired.by_orientation},
       {"scale", A.s},
       {"R_ref_est",
        {A.R(0, 0), A.R(0, 1), A.R(0, 2), A.R(1, 0), A.R(1, 1), A.R(1, 2), A.R(2, 0), A.R(2, 1), A.R(2, 2)}},
@@ -158,6 +159,9 @@ std::string format_markdown_section(const SequenceReport& s, const std::string& 
     md << "- " << m.name << ": `" << m.est_path << "`, " << m.paired.size() << " of " << m.est_poses
        << " poses matched, path " << fmt("%.1f", m.path_length_m) << " m, alignment scale "
        << fmt("%.4f", m.paired.T_ref_est.s) << ", " << m.rpe.pairs.size() << " RPE pairs";
+    if (m.paired.by_orientation)
+      md << "; the reference moves too little for a rotation from positions, so the alignment's rotation "
+            "comes from the orientations";
     if (m.nees)
       md << "; NEES mean " << fmt("%.2f", m.nees->mean_pose) << " (6 DoF, expected 6), position "
          << fmt("%.2f", m.nees->mean_pos) << " (expected 3), " << fmt("%.0f", 100 * m.nees->inside95_pose)

@@ -60,7 +60,9 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
                  {"visual_features_gated", c.visual_gated},
                  {"visual_gate_full_tests", c.visual_gate_full_tests},
                  {"visual_features_failed", c.visual_failed},
+                 {"visual_features_no_parallax", c.visual_no_parallax},
                  {"zero_velocity_updates", c.zupts},
+                 {"zero_velocity_updates_vibrating", c.zupts_vibrating},
                  {"sonar_updates", c.sonar_updates},
                  {"sonar_features", c.sonar_features},
                  {"sonar_inliers", c.sonar_inliers},
@@ -102,7 +104,9 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
   md << "- initialisation: " << r.init_status << "\n- poses written: " << r.poses << "\n\n";
   if (r.accuracy) {
     md << "## Accuracy against ground truth (" << r.accuracy->paired.size() << " poses, alignment "
-       << eval::alignment_name(r.accuracy->paired.alignment) << ")\n\n";
+       << eval::alignment_name(r.accuracy->paired.alignment)
+       << (r.accuracy->paired.by_orientation ? ", rotation from the orientations: the reference moves too little" : "")
+       << ")\n\n";
     md << "| metric | rmse | mean | median | max |\n|---|---|---|---|---|\n";
     const auto& a = r.accuracy->ate;
     md << "| ATE translation (m) | " << a.trans.rmse << " | " << a.trans.mean << " | " << a.trans.median << " | "
@@ -188,6 +192,16 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     t_first = t_first < 0 ? reader.sonar_index().front().t_ns : std::min(t_first, reader.sonar_index().front().t_ns);
     t_last = std::max(t_last, reader.sonar_index().back().t_ns);
   }
+  // The run ends with the last measurement of the sensors the mode uses: IMU samples after it
+  // would only integrate the IMU open-loop (a real EuRoC folder has 140 s of IMU after its last
+  // image), so they are counted, not used, and the run says so (docs/architecture.md).
+  const bool mode_uses_camera = r.mode != "sio", mode_uses_sonar = r.mode != "vio";
+  TimeNs t_last_used = -1;
+  if (mode_uses_camera && !reader.cam0_index().empty()) t_last_used = reader.cam0_index().back().t_ns;
+  if (mode_uses_sonar && !reader.sonar_index().empty())
+    t_last_used = std::max(t_last_used, reader.sonar_index().back().t_ns);
+  long long imu_after_end = 0;
+  TimeNs t_imu_after_last = -1;
   const auto wall0 = std::chrono::steady_clock::now();
   Measurement m;
   TimeNs t0 = -1, t_end = 0;
@@ -200,6 +214,10 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     }
     if (!got) break;
     const TimeNs t = timestamp_of(m);
+    if (t_last_used >= 0 && t > t_last_used) {
+      if (std::holds_alternative<ImuSample>(m)) ++imu_after_end, t_imu_after_last = t;
+      continue;
+    }
     if (t0 < 0) t0 = t;
     t_end = t;
     if (opt.config.run.realtime) {
@@ -210,6 +228,17 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     if (progress && !std::holds_alternative<ImuSample>(m) && t_last > t_first)
       progress(std::clamp(double(t - t_first) / double(t_last - t_first), 0.0, 1.0),
                sys.initialized() ? "" : "(initialising: " + sys.init_status() + ")");
+  }
+  if (imu_after_end > 0) {
+    char buf[320];
+    std::snprintf(buf, sizeof(buf),
+                  "%lld IMU samples (%.1f s) after the last %s measurement (t = %s s) not used: the run ends there",
+                  imu_after_end, ns_to_sec(t_imu_after_last - t_last_used),
+                  mode_uses_camera && mode_uses_sonar ? "camera or sonar" : (mode_uses_camera ? "camera" : "sonar"),
+                  format_ns_as_seconds(t_last_used).c_str());
+    on_event(make_event(t_last_used, EventKind::DataNote, Sensor::Imu,
+                        {static_cast<double>(imu_after_end), ns_to_sec(t_imu_after_last - t_last_used), 0, 0, 0, 0},
+                        buf));
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.sequence_s = t0 < 0 ? 0.0 : ns_to_sec(t_end - t0);

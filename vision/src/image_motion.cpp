@@ -42,7 +42,9 @@ std::optional<ImageMotion> ImageMotionMeter::motion() const {
     if (static_cast<int>(d_px.size()) < std::max(1, params_.min_features)) continue;
     const auto mid = d_px.begin() + static_cast<std::ptrdiff_t>(d_px.size() / 2);
     std::nth_element(d_px.begin(), mid, d_px.end());
+    const TimeNs t_oldest = best ? best->t_oldest_ns : old.t_ns;
     if (!best || *mid > best->median_px) best = ImageMotion{old.t_ns, newest.t_ns, *mid, static_cast<int>(d_px.size())};
+    best->t_oldest_ns = t_oldest;
   }
   return best;
 }

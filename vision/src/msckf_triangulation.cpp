@@ -35,7 +35,9 @@ double reprojection(const std::vector<BearingView>& views, const Vec3& p, double
 
 }  // namespace
 
-bool triangulate(const std::vector<BearingView>& views, const TriangulationParams& params, Vec3* p_FinW) {
+bool triangulate(const std::vector<BearingView>& views, const TriangulationParams& params, Vec3* p_FinW,
+                 bool* no_parallax) {
+  if (no_parallax) *no_parallax = false;
   if (views.size() < 2) return false;
   // Linear: sum_i (I - b b^T)(p - c_i) = 0 with b_i the unit bearing in W.
   Mat3 A = Mat3::Zero();
@@ -48,7 +50,10 @@ bool triangulate(const std::vector<BearingView>& views, const TriangulationParam
   }
   Eigen::SelfAdjointEigenSolver<Mat3> es(A);
   const double ev_min = es.eigenvalues()(0), ev_max = es.eigenvalues()(2);
-  if (!(ev_min > 0.0) || ev_max / ev_min > params.max_condition) return false;
+  if (!(ev_min > 0.0) || ev_max / ev_min > params.max_condition) {
+    if (no_parallax) *no_parallax = true;
+    return false;
+  }
   Vec3 p = A.ldlt().solve(rhs);
   if (!p.allFinite()) return false;
 

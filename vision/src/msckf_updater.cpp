@@ -155,7 +155,12 @@ void MsckfUpdater::use_features(filter::Filter& f, const std::vector<std::uint64
     }
     Vec3 p_FinW;
     FeatureLinearization lin;
-    if (!triangulate(views, params_.triangulation, &p_FinW) || !linearize(f, obs, p_FinW, use_fej, &lin)) {
+    bool no_parallax = false;
+    if (!triangulate(views, params_.triangulation, &p_FinW, &no_parallax)) {
+      ++(no_parallax ? stats_.no_parallax : stats_.failed);
+      continue;
+    }
+    if (!linearize(f, obs, p_FinW, use_fej, &lin)) {
       ++stats_.failed;
       continue;
     }

@@ -35,8 +35,8 @@ struct SystemCounts {
   long long frames_before_init = 0;
   long long scans_before_init = 0;
   long long features_tracked = 0;  // sum over frames of tracked features
-  long long visual_updates = 0, visual_gated = 0, visual_failed = 0, visual_gate_full_tests = 0;
-  long long zupts = 0;
+  long long visual_updates = 0, visual_gated = 0, visual_failed = 0, visual_no_parallax = 0, visual_gate_full_tests = 0;
+  long long zupts = 0, zupts_vibrating = 0;  // zero-velocity updates; of them, on a vibrating IMU
   long long sonar_updates = 0, sonar_gated = 0, sonar_inliers = 0, sonar_features = 0;
   long long sonar_degenerate_directions = 0;  // scan-pair motion directions left to the IMU (sonar.max_condition)
   long long sonar_weak_scans = 0;             // scans all of whose pairs left a direction weakly constrained
@@ -101,6 +101,7 @@ class System {
   void on_scan(const SonarScan& s);
   void record_pose(TimeNs t_ns);
   void note_image_motion();
+  void note_camera_still();
   void note_sonar_step(TimeNs t_ns, const sonar::SonarUpdateStep& st);  // timings, counts, health
   void start_sonar_from_calibration();
   void emit(const Event& e);

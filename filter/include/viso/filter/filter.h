@@ -61,6 +61,15 @@ class Filter {
   void note_motion(const MotionNote& note) {
     if (note.t_to_ns >= motion_note_.t_to_ns) motion_note_ = note;
   }
+  // After initialisation: another sensor saw no motion over [t_from_ns, t_to_ns] (the camera's
+  // features stayed put). Under vibration a zero-velocity update needs it (ZuptParams).
+  void note_still(TimeNs t_from_ns, TimeNs t_to_ns) {
+    still_from_ns_ = t_from_ns;
+    still_to_ns_ = t_to_ns;
+  }
+  // Zero-velocity updates applied on a vibrating IMU with the camera's confirmation (a subset of
+  // zupt_count()).
+  long long zupt_vibration_count() const { return zupt_vibration_count_; }
   // Initialises explicitly (ground truth, another initialiser). Drops any previous state.
   void initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P);
 
@@ -109,6 +118,9 @@ class Filter {
   TimeNs max_extrapolate_ns() const { return static_cast<TimeNs>(params_.max_extrapolate_s * 1e9); }
   void predict_output(const ImuSample& s);
   void try_zupt();
+  // The vibration path of try_zupt: the extra measurement variance when [t0, t_new] is still
+  // below the low-pass and the camera saw it still, or a negative value when not.
+  double vibration_zupt_var(TimeNs t_new, TimeNs t_upd) const;
 
   FilterParams params_;
   ImuNoise noise_;
@@ -124,6 +136,8 @@ class Filter {
   Eigen::Matrix<double, 15, 15> pred_Phi_ = Eigen::Matrix<double, 15, 15>::Identity();
   Eigen::Matrix<double, 15, 15> pred_Qd_ = Eigen::Matrix<double, 15, 15>::Zero();
   long long zupt_count_ = 0;
+  long long zupt_vibration_count_ = 0;
+  TimeNs still_from_ns_ = 0, still_to_ns_ = -1;
   TimeNs first_imu_ns_ = -1;
   TimeNs last_zupt_ns_ = 0;
 };

@@ -6,9 +6,11 @@ namespace viso::filter {
 
 struct InitParams {
   double window_s = 1.0;          // still window length
-  double max_accel_std = 0.05;    // m/s^2, per axis, over the window
-  double max_gyro_std = 0.01;     // rad/s, per axis, over the window
+  double max_accel_std = 0.05;    // m/s^2, per axis, over the low-passed window
+  double max_gyro_std = 0.01;     // rad/s, per axis, over the low-passed window
   double max_gyro_mean = 0.1;     // rad/s: a constant rotation is not "still"
+  double lowpass_hz = 5.0;        // stillness judged below this frequency (0: on the raw samples)
+  double noise_margin = 2.0;      // a limit is at least this many low-passed noise stds
   double fallback_after_s = 5.0;  // 0 = never; else init while moving after this long
   double sigma_roll_pitch_rad = 0.01;
   double sigma_yaw_rad = 1e-4;     // yaw is arbitrary: small prior, it is the reference
@@ -23,9 +25,13 @@ struct InitParams {
   template <class V>
   void visit(V& v) {
     v("window_s", window_s, "length of the still window, s");
-    v("max_accel_std", max_accel_std, "still if accel std per axis below, m/s^2");
-    v("max_gyro_std", max_gyro_std, "still if gyro std per axis below, rad/s");
+    v("max_accel_std", max_accel_std, "still if the low-passed accel std per axis is below, m/s^2");
+    v("max_gyro_std", max_gyro_std, "still if the low-passed gyro std per axis is below, rad/s");
     v("max_gyro_mean", max_gyro_mean, "still if |mean gyro| below, rad/s");
+    v("lowpass_hz", lowpass_hz,
+      "stillness is judged on the IMU low-passed below this, Hz: vibration above it is averaged out (0: raw)");
+    v("noise_margin", noise_margin,
+      "the still limits are at least this many times the std of the IMU's white noise after the low-pass");
     v("fallback_after_s", fallback_after_s, "initialise while moving after this long (0: never)");
     v("sigma_roll_pitch_rad", sigma_roll_pitch_rad, "prior sigma of roll/pitch");
     v("sigma_yaw_rad", sigma_yaw_rad, "prior sigma of yaw");
@@ -49,6 +55,13 @@ struct ZuptParams {
   double chi2_probability = 0.95;
   double delay_s = 0.05;  // applied this long behind the newest IMU sample, so camera
                           // clones (t_cam + t_d, t_d > -delay) are never in the past
+  // On a vibrating vehicle (the raw std well above the white noise) the raw test never passes;
+  // then the camera decides (its features still over this window), the low-passed IMU below the
+  // vibration limits guards against a camera fooled into stillness, and the measurement's sigma
+  // grows by the vibration's own velocity (window 0: no ZUPT while vibrating).
+  double vibration_window_s = 0.5;
+  double vibration_max_accel_std = 0.2;  // m/s^2, low-passed, per axis
+  double vibration_max_gyro_std = 0.02;  // rad/s, low-passed, per axis
 
   template <class V>
   void visit(V& v) {
@@ -60,6 +73,13 @@ struct ZuptParams {
     v("rate_hz", rate_hz, "maximum update rate, Hz");
     v("chi2_probability", chi2_probability, "gate probability");
     v("delay_s", delay_s, "update time behind the newest IMU sample, s");
+    v("vibration_window_s", vibration_window_s,
+      "window of the low-passed test that, with the camera seeing its features still, allows ZUPTs while the "
+      "IMU vibrates, s (0: none)");
+    v("vibration_max_accel_std", vibration_max_accel_std,
+      "while vibrating: still if the low-passed accel std per axis is below, m/s^2");
+    v("vibration_max_gyro_std", vibration_max_gyro_std,
+      "while vibrating: still if the low-passed gyro std per axis is below, rad/s");
   }
 };
 

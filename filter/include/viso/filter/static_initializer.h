@@ -1,12 +1,17 @@
 #pragma once
 // Static initialisation from the IMU alone.
 //
-// While the vehicle stands still (over a window of window_s, the accel standard deviation per
-// axis below max_accel_std and the gyro's below max_gyro_std), the mean specific force
-// gives gravity: R_WI is the smallest rotation that maps the mean accel direction to +z (yaw 0;
-// yaw is unobservable anyway), b_g is the mean gyro, b_a = 0, v = 0, p = 0. It initialises as soon
-// as one still window is seen, i.e. DURING the still period, so a sequence that never moves still
-// yields poses.
+// While the vehicle stands still over a window of window_s, the mean specific force gives
+// gravity: R_WI is the smallest rotation that maps the mean accel direction to +z (yaw 0; yaw is
+// unobservable anyway), b_g is the mean gyro, b_a = 0, v = 0, p = 0. It initialises as soon as one
+// still window is seen, i.e. DURING the still period, so a sequence that never moves still yields
+// poses.
+//
+// "Still" is decided on the signals low-passed below lowpass_hz: vibration (rotors, thrusters, a
+// pump: tens of Hz, zero mean) is averaged out, motion (below a few Hz) is not. The accel and
+// gyro std per axis of the low-passed window must stay below max_accel_std / max_gyro_std, or
+// below noise_margin times the std the IMU's own white noise (sensor.yaml's densities) has after
+// the low-pass, whichever is larger, and the mean rotation below max_gyro_mean.
 //
 // While it moves, try() refuses with a reason ("moving: accel std 0.31 m/s^2 > 0.05"); it also
 // refuses a window in which another sensor saw motion (MotionNote: the camera's features moved).
@@ -16,6 +21,7 @@
 // larger fallback prior sigmas), and says so in the result's reason.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "viso/core/calibration.h"
 #include "viso/filter/filter_params.h"
@@ -39,6 +45,14 @@ struct MotionNote {
   TimeNs t_from_ns = 0, t_to_ns = -1;  // empty interval: no note
   std::string reason;                  // "the camera's features moved 6.2 px (median) in 1.00 s"
 };
+
+// The per-axis std of accel and gyro over a window after two box averages of `box` samples in
+// cascade; noise_gain: the std the filter leaves of unit white noise (sqrt of its squared taps).
+struct LowPassStats {
+  Vec3 accel = Vec3::Zero(), gyro = Vec3::Zero();
+  double noise_gain = 1.0;
+};
+LowPassStats lowpass_std(const std::vector<const ImuSample*>& window, int box);
 
 class StaticInitializer {
  public:

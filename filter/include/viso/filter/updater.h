@@ -26,6 +26,7 @@ struct UpdaterStats {
   long long rows = 0;          // measurement rows used (after projection / compression)
   long long gated_out = 0;     // measurements (features, points) rejected by chi2
   long long failed = 0;        // measurements that could not be linearised (e.g. triangulation)
+  long long no_parallax = 0;   // features not triangulated for lack of parallax (not in failed)
 };
 
 class Updater {

@@ -65,8 +65,19 @@ struct PairedTrajectories {
   bool has_timestamps = true;
   Alignment alignment = Alignment::kNone;
   Sim3 T_ref_est;  // the alignment applied
+  // true when the reference moved too little (spread below kMinSpreadForPositionAlignment_m) for
+  // a rotation from positions, and the SE(3) or yaw rotation came from the paired orientations.
+  bool by_orientation = false;
   size_t size() const { return t_ns.size(); }
 };
+
+// Below this RMS distance of the reference positions from their centroid, a rotation fitted to the
+// positions is dominated by their noise (a vehicle standing still): SE(3) and posyaw then take the
+// rotation from the paired orientations instead, R = argmax sum tr(R_ref R_est^T R^T).
+inline constexpr double kMinSpreadForPositionAlignment_m = 0.25;
+// The rotation (about z only for posyaw) that best maps the estimate's orientations onto the
+// reference's, and the translation that maps the estimate's centroid onto the reference's.
+Sim3 align_by_orientation(const std::vector<Pose>& T_est, const std::vector<Pose>& T_ref, bool yaw_only);
 
 // Associates, estimates the alignment from the paired positions, applies it. Throws InputError
 // when fewer than 3 pairs are found (message gives both time ranges and max_dt).

@@ -39,7 +39,8 @@ struct ImageMotionParams {
 struct ImageMotion {
   TimeNs t_from_ns = 0, t_to_ns = 0;  // the compared frames with the largest motion
   double median_px = 0.0;
-  int features = 0;  // features those two frames share
+  int features = 0;        // features those two frames share
+  TimeNs t_oldest_ns = 0;  // the oldest frame compared: median_px bounds the motion since then
 };
 
 class ImageMotionMeter {

@@ -33,7 +33,10 @@ struct BearingView {
   Eigen::Vector2d xy;
 };
 
-// Returns false (and leaves p_FinW) when the feature fails any check.
-bool triangulate(const std::vector<BearingView>& views, const TriangulationParams& params, Vec3* p_FinW);
+// Returns false (and leaves p_FinW) when the feature fails any check; *no_parallax (when given)
+// tells whether it failed for lack of parallax (the views' rays nearly parallel: a camera that
+// did not move and a feature without a stereo match), which says nothing about the feature.
+bool triangulate(const std::vector<BearingView>& views, const TriangulationParams& params, Vec3* p_FinW,
+                 bool* no_parallax = nullptr);
 
 }  // namespace viso::vision
