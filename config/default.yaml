@@ -110,6 +110,20 @@ init_camera:  # the camera's check on the static initialiser's still windows
   enabled: true  # the camera's feature motion can refuse a still window of the initialiser
   max_median_px: 2  # median feature motion over the still window above which the camera is moving, px
   min_features: 20  # features two frames must share to be compared
+init_dynamic:  # initialisation while moving (visual-inertial alignment)
+  enabled: true  # initialise while moving (visual-inertial alignment) when no still window comes
+  window_s: 2  # seconds of stereo tracks and IMU aligned
+  min_frames: 10  # frames the alignment needs in its window
+  min_observations: 4  # bearings (left and right images) a feature needs to be used
+  min_features: 25  # features the alignment needs
+  max_features: 150  # most features used (the longest tracks)
+  max_iterations: 5  # Gauss-Newton iterations on the gyro bias
+  max_gravity_error: 0.05  # largest relative error of the unconstrained |g| accepted
+  max_rms_px: 2.5  # largest RMS of the bearing residuals accepted, px
+  min_sigma_roll_pitch_rad: 0.005  # floor of the initial roll/pitch sigma, rad
+  min_sigma_velocity_mps: 0.02  # floor of the initial velocity sigma, m/s
+  min_sigma_gyro_bias: 0.001  # floor of the initial gyro bias sigma, rad/s
+  sigma_accel_bias: 0.05  # prior sigma of the accel bias, m/s^2
 sonar:  # sonar front-end and updater (paper III-C)
   preprocess:  # scan preprocessing
     range_min_m: 0.5  # minimum range kept [m]

@@ -22,6 +22,9 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
     visual_ = std::make_unique<vision::VisualPipeline>(config_.frontend, config_.msckf, config_.vision_health, rig_);
     if (config_.init_camera.enabled && rig_.cam0->camera)
       image_motion_ = std::make_unique<vision::ImageMotionMeter>(config_.init_camera, rig_.cam0->camera->fu);
+    if (config_.init_dynamic.enabled)
+      dynamic_init_ = std::make_unique<vision::DynamicInitializer>(config_.init_dynamic, vision::stereo_rig_from(rig_),
+                                                                   filter_.imu_noise(), config_.filter.gravity_mps2);
   }
   if (use_sonar) {
     if (!rig_.sonar0) throw InputError("mode '" + mode + "' needs a sonar (sonar0), which this sequence lacks");
@@ -62,17 +65,31 @@ void System::on_imu(const ImuSample& s) {
   ScopedTimer t(&imu_ms_);
   const bool was_init = filter_.initialized();
   if (!filter_.feed_imu(s)) ++counts_.imu_refused;
-  if (!was_init && filter_.initialized()) {
-    counts_.init_t_ns = s.t_ns;
-    if (visual_) visual_->attach(filter_);
-    if (sonar_) sonar_->attach(filter_);
-    if (filter_.init_status().rfind("fallback", 0) == 0) {
-      emit(make_event(s.t_ns, EventKind::StartWhileMoving, Sensor::Imu,
-                      {config_.filter.init.fallback_after_s, 0, 0, 0, 0, 0}, filter_.init_status()));
-    }
-  }
+  if (!was_init && filter_.initialized()) on_initialized(s.t_ns);
   counts_.zupts = filter_.zupt_count();
   counts_.zupts_vibrating = filter_.zupt_vibration_count();
+}
+
+void System::on_initialized(TimeNs t_ns) {
+  counts_.init_t_ns = t_ns;
+  if (visual_) visual_->attach(filter_);
+  if (sonar_) sonar_->attach(filter_);
+  dynamic_init_.reset();
+  if (filter_.init_status().rfind("fallback", 0) == 0) {
+    emit(make_event(t_ns, EventKind::StartWhileMoving, Sensor::Imu,
+                    {config_.filter.init.fallback_after_s, 0, 0, 0, 0, 0}, filter_.init_status()));
+  }
+}
+
+void System::try_dynamic_init() {
+  // The visual-inertial alignment, while the static initialiser sees motion.
+  dynamic_init_->add_frame(visual_->last_tracks());
+  if (filter_.init_status().rfind("moving", 0) != 0) return;
+  const filter::InitResult r = dynamic_init_->try_initialize(filter_.imu_buffer());
+  dynamic_status_ = r.reason;
+  if (!r.ok) return;
+  filter_.initialize(r.t_ns, r.x, r.P, r.reason);
+  on_initialized(r.t_ns);
 }
 
 void System::on_frame(const StereoFrame& f) {
@@ -90,6 +107,7 @@ void System::on_frame(const StereoFrame& f) {
   if (!filter_.initialized()) ++counts_.frames_before_init;
   visual_->process(filter_, f);
   if (image_motion_) filter_.initialized() ? note_camera_still() : note_image_motion();
+  if (dynamic_init_ && !filter_.initialized()) try_dynamic_init();
   counts_.features_tracked += static_cast<long long>(visual_->last_tracks().observations.size());
   const auto& st = visual_->stats();
   counts_.visual_updates = st.updates;

@@ -36,12 +36,13 @@ const State& Filter::state() const {
   return *state_;
 }
 
-void Filter::initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P) {
+void Filter::initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P,
+                        const std::string& how) {
   state_ = std::make_unique<State>(x, P);
   state_->imu().t_ns = t_ns;
   state_->check("Filter::initialize");
   pred_t_ns_ = 0;
-  init_status_ = "initialised";
+  init_status_ = how;
 }
 
 bool Filter::feed_imu(const ImuSample& s) {

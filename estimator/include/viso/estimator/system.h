@@ -72,7 +72,12 @@ class System {
   void set_event_callback(EventCallback cb) { event_cb_ = std::move(cb); }
 
   bool initialized() const { return filter_.initialized(); }
-  const std::string& init_status() const { return filter_.init_status(); }
+  // Before initialisation, why not yet (the static initialiser's reason, and the dynamic one's
+  // when it was tried); after, how it started.
+  std::string init_status() const {
+    return !filter_.initialized() && !dynamic_status_.empty() ? filter_.init_status() + "; " + dynamic_status_
+                                                              : filter_.init_status();
+  }
   const SystemCounts& counts() const { return counts_; }
   const filter::Filter& filter() const { return filter_; }
   const vision::VisualPipeline* visual() const { return visual_.get(); }
@@ -102,6 +107,8 @@ class System {
   void record_pose(TimeNs t_ns);
   void note_image_motion();
   void note_camera_still();
+  void try_dynamic_init();
+  void on_initialized(TimeNs t_ns);
   void note_sonar_step(TimeNs t_ns, const sonar::SonarUpdateStep& st);  // timings, counts, health
   void start_sonar_from_calibration();
   void emit(const Event& e);
@@ -110,7 +117,9 @@ class System {
   RigCalibration rig_;
   filter::Filter filter_;
   std::unique_ptr<vision::VisualPipeline> visual_;
-  std::unique_ptr<vision::ImageMotionMeter> image_motion_;  // before initialisation only
+  std::unique_ptr<vision::ImageMotionMeter> image_motion_;    // before initialisation only
+  std::unique_ptr<vision::DynamicInitializer> dynamic_init_;  // before initialisation only
+  std::string dynamic_status_;
   std::unique_ptr<sonar::SonarUpdater> sonar_;
   std::unique_ptr<map::Mapper> mapper_;
   std::unique_ptr<CalibrationRunner> calib_;

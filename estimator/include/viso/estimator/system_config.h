@@ -9,6 +9,7 @@
 #include "viso/map/map_params.h"
 #include "viso/sonar/sonar_health.h"
 #include "viso/sonar/sonar_updater.h"
+#include "viso/vision/dynamic_initializer.h"
 #include "viso/vision/frontend_params.h"
 #include "viso/vision/image_motion.h"
 #include "viso/vision/msckf_updater.h"
@@ -51,6 +52,7 @@ struct SystemConfig {
   vision::MsckfParams msckf;
   vision::VisionHealthParams vision_health;
   vision::ImageMotionParams init_camera;
+  vision::DynamicInitParams init_dynamic;
   sonar::SonarUpdaterParams sonar;
   HealthParams health;
   map::MapParams map;
@@ -64,6 +66,7 @@ struct SystemConfig {
     v.section("msckf", msckf, "MSCKF visual updater");
     v.section("vision_health", vision_health, "when the vision is declared lost");
     v.section("init_camera", init_camera, "the camera's check on the static initialiser's still windows");
+    v.section("init_dynamic", init_dynamic, "initialisation while moving (visual-inertial alignment)");
     v.section("sonar", sonar, "sonar front-end and updater (paper III-C)");
     v.section("health", health, "when the sonar is declared lost and the estimate diverged");
     v.section("map", map, "photometric dense map");

@@ -71,7 +71,9 @@ class Filter {
   // zupt_count()).
   long long zupt_vibration_count() const { return zupt_vibration_count_; }
   // Initialises explicitly (ground truth, another initialiser). Drops any previous state.
-  void initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P);
+  // how: the status it reports afterwards.
+  void initialize(TimeNs t_ns, const ImuState& x, const Eigen::Matrix<double, 15, 15>& P,
+                  const std::string& how = "initialised");
 
   // --- state access ----------------------------------------------------------------------
   State& state();
