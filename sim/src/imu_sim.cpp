@@ -6,11 +6,38 @@
 
 namespace viso::sim {
 
+namespace {
+
+bool vibrates(const ImuParams& p) {
+  for (int k = 0; k < 3; ++k)
+    if (p.vibration_accel_mps2[k] != 0.0 || p.vibration_gyro_radps[k] != 0.0) return true;
+  return false;
+}
+
+void check_vibration(const ImuParams& p) {
+  if (p.vibration_accel_mps2.size() != 3 || p.vibration_gyro_radps.size() != 3)
+    throw std::invalid_argument("imu.vibration_accel_mps2 / vibration_gyro_radps: expected 3 values");
+  if (vibrates(p) && !(p.vibration_hz > 0.0)) throw std::invalid_argument("imu.vibration_hz must be positive");
+}
+
+}  // namespace
+
+void imu_vibration(const ImuParams& p, double t_s, Vec3* accel_mps2, Vec3* gyro_radps) {
+  accel_mps2->setZero();
+  gyro_radps->setZero();
+  for (int k = 0; k < 3; ++k) {
+    const double w = 2.0 * M_PI * p.vibration_hz * (1.0 + 0.08 * (k - 1)), ph = 1.3 * k;
+    (*accel_mps2)[k] = p.vibration_accel_mps2[k] * std::sin(w * t_s + ph);
+    (*gyro_radps)[k] = p.vibration_gyro_radps[k] * std::sin(w * t_s + ph + 0.7);
+  }
+}
+
 ImuSimulator::ImuSimulator(const Trajectory& traj, const ImuParams& p, TimeNs start_ns, std::uint64_t seed)
     : traj_(traj), p_(p), start_ns_(start_ns), rng_(seed * 0x9e3779b97f4a7c15ULL + 0x1111) {
   if (p.rate_hz <= 0) throw std::invalid_argument("imu.rate_hz must be positive");
   if (p.gyro_bias_init.size() != 3 || p.accel_bias_init.size() != 3)
     throw std::invalid_argument("imu.gyro_bias_init / accel_bias_init: expected 3 values");
+  check_vibration(p);
   const double dt = 1.0 / p.rate_hz;
   sg_ = p.gyro_noise_density * std::sqrt(p.rate_hz), sa_ = p.accel_noise_density * std::sqrt(p.rate_hz);
   sbg_ = p.gyro_random_walk * std::sqrt(dt), sba_ = p.accel_random_walk * std::sqrt(dt);
@@ -32,6 +59,12 @@ void ImuSimulator::next(ImuSample* m, GroundTruthState* g) {
   m->gyro_radps = s.omega_I + bg_;
   m->accel_mps2 = s.T_WI.R.transpose() * (s.a_IinW - kGravityW) + ba_;
   if (!p_.noise_free) m->gyro_radps += noise3(sg_), m->accel_mps2 += noise3(sa_);
+  if (vibrates(p_)) {
+    Vec3 va, vg;
+    imu_vibration(p_, static_cast<double>(k_ * period_ns_) * 1e-9, &va, &vg);
+    m->accel_mps2 += va;
+    m->gyro_radps += vg;
+  }
   if (g) {
     g->t_ns = t_ns;
     g->T_WI = s.T_WI;
@@ -50,6 +83,8 @@ ImuSequence simulate_imu(const Trajectory& traj, const ImuParams& p, double dura
   if (p.rate_hz <= 0) throw std::invalid_argument("imu.rate_hz must be positive");
   if (p.gyro_bias_init.size() != 3 || p.accel_bias_init.size() != 3)
     throw std::invalid_argument("imu.gyro_bias_init / accel_bias_init: expected 3 values");
+  check_vibration(p);
+  const bool vib = vibrates(p);
   const double dt = 1.0 / p.rate_hz;
   const long long n = static_cast<long long>(std::floor(duration_s * p.rate_hz + 1e-9)) + 1;
   std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15ULL + 0x1111);
@@ -71,6 +106,12 @@ ImuSequence simulate_imu(const Trajectory& traj, const ImuParams& p, double dura
     m.gyro_radps = s.omega_I + bg;
     m.accel_mps2 = s.T_WI.R.transpose() * (s.a_IinW - kGravityW) + ba;
     if (!p.noise_free) m.gyro_radps += noise3(sg), m.accel_mps2 += noise3(sa);
+    if (vib) {
+      Vec3 va, vg;
+      imu_vibration(p, static_cast<double>(k * period_ns) * 1e-9, &va, &vg);
+      m.accel_mps2 += va;
+      m.gyro_radps += vg;
+    }
     GroundTruthState g;
     g.t_ns = t_ns;
     g.T_WI = s.T_WI;

@@ -195,3 +195,45 @@ TEST_CASE("the streaming IMU simulator gives simulate_imu's samples and truth", 
   CHECK(worst_accel < 1e-13);
   CHECK(worst_bias < 1e-14);
 }
+
+TEST_CASE("IMU mount vibration: its tones in the measurements, not in the truth", "[sim][imu]") {
+  SimConfig c = make_preset("tank_normal");
+  c.trajectory.still_s = 100;
+  const Trajectory tr(c.trajectory, 10.0);
+  const ImuSequence quiet = simulate_imu(tr, c.imu, 10.0, 0, 5);
+  c.imu.vibration_accel_mps2 = {0.4, 1.5, 0.22};
+  c.imu.vibration_gyro_radps = {0.11, 0.02, 0.027};
+  c.imu.vibration_hz = 18.0;
+  const ImuSequence vib = simulate_imu(tr, c.imu, 10.0, 0, 5);
+  REQUIRE(vib.samples.size() == quiet.samples.size());
+  // The same draws of noise and bias: the difference is the tone alone, of std amplitude / sqrt 2
+  // per axis (10 s hold whole cycles of 16.56, 18 and 19.44 Hz to within 1 %), zero mean.
+  Vec3 s_a = Vec3::Zero(), s2_a = Vec3::Zero(), s2_g = Vec3::Zero();
+  for (size_t k = 0; k < vib.samples.size(); ++k) {
+    const Vec3 da = vib.samples[k].accel_mps2 - quiet.samples[k].accel_mps2;
+    const Vec3 dg = vib.samples[k].gyro_radps - quiet.samples[k].gyro_radps;
+    s_a += da, s2_a += da.cwiseProduct(da), s2_g += dg.cwiseProduct(dg);
+    CHECK(vib.truth[k].T_WI.p == quiet.truth[k].T_WI.p);
+    CHECK(vib.truth[k].v_IinW_mps == quiet.truth[k].v_IinW_mps);
+  }
+  const double n = static_cast<double>(vib.samples.size());
+  for (int k = 0; k < 3; ++k) {
+    CHECK(std::sqrt(s2_a[k] / n) == Approx(c.imu.vibration_accel_mps2[k] / std::sqrt(2.0)).epsilon(0.02));
+    CHECK(std::sqrt(s2_g[k] / n) == Approx(c.imu.vibration_gyro_radps[k] / std::sqrt(2.0)).epsilon(0.02));
+    CHECK(std::abs(s_a[k] / n) < 0.01 * c.imu.vibration_accel_mps2[k]);
+  }
+  // The streaming simulator makes the same tones.
+  ImuSimulator stream(tr, c.imu, 0, 5);
+  for (size_t k = 0; k < 500; ++k) {
+    ImuSample m;
+    stream.next(&m);
+    CHECK((m.accel_mps2 - vib.samples[k].accel_mps2).norm() < 1e-12);
+    CHECK((m.gyro_radps - vib.samples[k].gyro_radps).norm() < 1e-12);
+  }
+  // Bad configurations are named.
+  c.imu.vibration_hz = 0.0;
+  CHECK_THROWS_WITH(simulate_imu(tr, c.imu, 1.0, 0, 5), Catch::Contains("imu.vibration_hz"));
+  c.imu.vibration_hz = 18.0;
+  c.imu.vibration_accel_mps2 = {0.4};
+  CHECK_THROWS_WITH(simulate_imu(tr, c.imu, 1.0, 0, 5), Catch::Contains("imu.vibration_accel_mps2"));
+}

@@ -18,6 +18,7 @@
 
 #include "viso/sim/presets.h"
 #include "viso/sim/simulate.h"
+#include "viso/tools/bench_init.h"
 #include "viso/tools/bench_memory.h"
 #include "viso/tools/bench_nees.h"
 #include "viso/tools/commands.h"
@@ -237,12 +238,30 @@ void add_memory(CLI::App* bench, ExitCode& rc) {
   mem->callback([&rc, m]() { run_reporting(rc, "bench memory", [&m] { return bench_memory(*m); }); });
 }
 
+// viso bench init: start-up on each kind of start, several seeds (bench_init.h).
+void add_init(CLI::App* bench, ExitCode& rc) {
+  auto a = std::make_shared<BenchInitArgs>();
+  auto* cmd = bench->add_subcommand(
+      "init", "time to the first pose and accuracy for still, vibrating (rotor, thruster) and moving starts");
+  cmd->add_option("--starts", a->starts, "kinds of start")
+      ->capture_default_str()
+      ->delimiter(',')
+      ->check(CLI::IsMember({"still", "rotor", "thruster", "moving"}));
+  cmd->add_option("--seeds", a->seeds, "simulator seeds")->capture_default_str()->delimiter(',');
+  cmd->add_option("--duration", a->duration_s, "seconds simulated per run")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--preset", a->preset, "simulator preset")->capture_default_str();
+  cmd->add_option("--out", a->out, "working folder")->capture_default_str();
+  cmd->callback([&rc, a]() { run_reporting(rc, "bench init", [&a] { return bench_init(*a); }); });
+}
+
 }  // namespace
 
 void register_bench(CLI::App& app, ExitCode& rc) {
   auto* cmd = app.add_subcommand("bench",
                                  "Benchmarks: simulator speed, time per stage per mode, real-time factor, "
-                                 "memory (no subcommand); sonar-nees, filter-nees, memory");
+                                 "memory (no subcommand); sonar-nees, filter-nees, memory, init");
   cmd->require_subcommand(0, 1);
   add_pipeline(cmd, rc);
   // The subcommands of `viso bench`, registered here and nowhere else: add_NAME(cmd, rc), each
@@ -250,6 +269,7 @@ void register_bench(CLI::App& app, ExitCode& rc) {
   add_sonar_nees(cmd, rc);
   add_filter_nees(cmd, rc);
   add_memory(cmd, rc);
+  add_init(cmd, rc);
 }
 
 }  // namespace viso::cli

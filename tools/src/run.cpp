@@ -46,6 +46,7 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
   j["realtime_factor"] = r.realtime_factor;
   j["peak_rss_mib"] = r.peak_rss_mib;
   j["init_status"] = r.init_status;
+  j["init_after_s"] = r.init_after_s;
   j["poses"] = r.poses;
   for (const auto& t : r.timings) j["timings"][t.stage] = timing_json(t.stats);
   const auto& c = sys.counts();
@@ -247,6 +248,7 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
                                           " s: " + sys.init_status()
                                     : "never initialised: " + sys.init_status();
   if (!sys.initialized()) warnings.push_back("the filter never initialised: " + sys.init_status());
+  if (sys.initialized() && t0 >= 0) r.init_after_s = ns_to_sec(sys.counts().init_t_ns - t0);
   r.timings.push_back({"read", read_ms});
   r.timings.push_back({"imu", sys.imu_timing()});
   if (const auto* v = sys.visual()) {

@@ -3,7 +3,9 @@
 //   w_m = w_I + b_g + n_g,   a_m = R_WI^T (a_W - g_W) + b_a + n_a,   g_W = (0, 0, -9.81),
 // with discrete white noise n ~ N(0, (density * sqrt(f))^2) and biases following a random walk
 // b_{k+1} = b_k + N(0, (random_walk * sqrt(dt))^2) from non-zero initial values (EuRoC-style
-// continuous-time densities, as in Kalibr's IMU noise model).
+// continuous-time densities, as in Kalibr's IMU noise model). The mount's vibration, when set
+// (ImuParams::vibration_*), adds per axis k the tone A_k sin(2 pi f_k t + phi_k), f_k =
+// vibration_hz (0.92, 1, 1.08)[k], phi_k = 1.3 k (0.7 more for the gyro): it is measured, not flown.
 #include <random>
 #include <vector>
 
@@ -14,6 +16,9 @@
 namespace viso::sim {
 
 inline const Vec3 kGravityW(0.0, 0.0, -9.81);
+
+// The vibration tones at time t (s from the start): accel and gyro, zero when the amplitudes are.
+void imu_vibration(const ImuParams& p, double t_s, Vec3* accel_mps2, Vec3* gyro_radps);
 
 struct ImuSequence {
   std::vector<ImuSample> samples;

@@ -73,6 +73,13 @@ struct ImuParams {
   std::vector<double> gyro_bias_init = {0.0021, -0.0013, 0.0017};  // rad/s
   std::vector<double> accel_bias_init = {0.045, -0.031, 0.052};    // m/s^2
   bool noise_free = false;                                         // no white noise, constant biases (tests)
+  // Vibration of the IMU's mount (rotors, thrusters, a pump): per axis k a tone of amplitude
+  // vibration_accel_mps2[k] (and vibration_gyro_radps[k]) at vibration_hz * (0.92, 1, 1.08)[k],
+  // zero mean; added to the measurements, not to the truth (the mount's 0.1 mm oscillation at
+  // 18 Hz is not the vehicle's motion). Zero amplitudes: none.
+  std::vector<double> vibration_accel_mps2 = {0.0, 0.0, 0.0};
+  std::vector<double> vibration_gyro_radps = {0.0, 0.0, 0.0};
+  double vibration_hz = 18.0;
   template <class V>
   void visit(V& v) {
     v("rate_hz", rate_hz, "IMU rate, Hz");
@@ -83,6 +90,9 @@ struct ImuParams {
     v("gyro_bias_init", gyro_bias_init, "initial gyroscope bias, rad/s");
     v("accel_bias_init", accel_bias_init, "initial accelerometer bias, m/s^2");
     v("noise_free", noise_free, "no white noise and constant biases");
+    v("vibration_accel_mps2", vibration_accel_mps2, "mount vibration: accel tone amplitude per axis, m/s^2 (0: none)");
+    v("vibration_gyro_radps", vibration_gyro_radps, "mount vibration: gyro tone amplitude per axis, rad/s");
+    v("vibration_hz", vibration_hz, "mount vibration frequency (the axes at 0.92, 1 and 1.08 times it), Hz");
   }
 };
 

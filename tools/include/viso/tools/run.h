@@ -47,6 +47,7 @@ struct RunResult {
   std::vector<std::string> outputs;               // files written, relative to out_dir
   std::vector<std::string> plots;
   std::string init_status;
+  double init_after_s = -1.0;  // from the first measurement to the initialisation (-1: never)
   long long poses = 0;
   long long sonar_scans = 0, sonar_skipped = 0;  // scans after initialisation; left out by sonar.max_rate_hz
   double sonar_max_rate_hz = 0.0;
