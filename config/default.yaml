@@ -264,8 +264,11 @@ calib:  # sonar-camera calibration (paper III-B)
     refined_solve_every: 4  # new scans between refined solves
     converged_rotation_deg: 0.05  # refined convergence (rotation)
     converged_translation_m: 0.002  # refined convergence (translation)
+    converged_sigmas: 1  # refined convergence: successive results within this many of their own sigma (0: the fixed limits only)
     refined_max_solves: 12  # refined solves before the stage ends
     prior_min_sigma_rotation_deg: 0.2  # hand-over floor [deg]
     prior_min_sigma_translation_m: 0.005  # hand-over floor [m]
     landmark_window_s: 20  # age limit of camera landmarks [s]
     max_landmarks: 8000  # newest camera landmarks kept
+    coarse_translation_wait_s: 15  # pose data after which a rotation-excited coarse stage hands over with the translation prior [s] (0: wait)
+    translation_prior_sigma_m: 0.3  # sigma of that translation prior [m]

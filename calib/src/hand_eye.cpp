@@ -49,6 +49,16 @@ Excitation check_excitation(const std::vector<RelativeMotion>& motions, const Ha
   const Vec3 ls = es.eigenvalues().cwiseMax(0.0);  // ascending
   e.rotation_sv_deg = Vec3(std::sqrt(ls(2)), std::sqrt(ls(1)), std::sqrt(ls(0))) * kRadToDeg;
   e.translation_information = std::sqrt(std::max(0.0, et.eigenvalues()(0)));
+  e.weakest_rotation_axis = es.eigenvectors().col(0);
+  e.weakest_translation_dir = et.eigenvectors().col(0);
+  {
+    const Vec3& a = e.weakest_rotation_axis;
+    const Vec3& d = e.weakest_translation_dir;
+    e.observable = "rotation excitation " + fmt(e.rotation_sv_deg(0)) + " / " + fmt(e.rotation_sv_deg(1)) + " / " +
+                   fmt(e.rotation_sv_deg(2)) + " deg (least about (" + fmt(a.x()) + ", " + fmt(a.y()) + ", " +
+                   fmt(a.z()) + ") in the camera frame); translation information " + fmt(e.translation_information) +
+                   " along (" + fmt(d.x()) + ", " + fmt(d.y()) + ", " + fmt(d.z()) + ")";
+  }
 
   std::string why;
   if (e.motions < p.min_motions)
@@ -58,11 +68,14 @@ Excitation check_excitation(const std::vector<RelativeMotion>& motions, const Ha
   else if (e.rotation_sv_deg(1) < p.min_second_axis_rotation_deg)
     why = "rotation about one axis only (second axis excitation " + fmt(e.rotation_sv_deg(1)) + " deg < " +
           fmt(p.min_second_axis_rotation_deg) + ")";
-  else if (e.translation_information < p.min_translation_information)
-    why = "translation poorly constrained (information " + fmt(e.translation_information) + " < " +
-          fmt(p.min_translation_information) + ")";
-  else if (e.total_translation_m < p.min_total_translation_m)
-    why = "too little travel (" + fmt(e.total_translation_m) + " m)";
+  e.rotation_sufficient = why.empty();
+  if (e.rotation_sufficient) {
+    if (e.translation_information < p.min_translation_information)
+      why = "translation poorly constrained (information " + fmt(e.translation_information) + " < " +
+            fmt(p.min_translation_information) + ")";
+    else if (e.total_translation_m < p.min_total_translation_m)
+      why = "too little travel (" + fmt(e.total_translation_m) + " m)";
+  }
   e.sufficient = why.empty();
   if (!e.sufficient) e.reason = "not yet: " + why;
   return e;
@@ -83,10 +96,11 @@ Mat3 hand_eye_rotation(const std::vector<RelativeMotion>& motions, double min_ro
   return svd.matrixV() * D * svd.matrixU().transpose();
 }
 
-Vec3 hand_eye_translation(const std::vector<RelativeMotion>& motions, const Mat3& R_CSo) {
-  // (R_A - I) t_X = R_X t_B - t_A, stacked; normal equations (3x3).
-  Mat3 N = Mat3::Zero();
-  Vec3 b = Vec3::Zero();
+Vec3 hand_eye_translation(const std::vector<RelativeMotion>& motions, const Mat3& R_CSo, const Vec3& t_prior,
+                          double prior_weight) {
+  // (R_A - I) t_X = R_X t_B - t_A, stacked; normal equations (3x3), plus prior_weight (t - t_prior).
+  Mat3 N = prior_weight * Mat3::Identity();
+  Vec3 b = prior_weight * t_prior;
   for (const auto& m : motions) {
     const Mat3 D = m.A.R - Mat3::Identity();
     N += D.transpose() * D;
@@ -112,19 +126,25 @@ Vec6 hand_eye_residual(const RelativeMotion& m, const Pose& X, Mat6* d_res_d_x) 
   return r;
 }
 
-HandEyeResult solve_hand_eye(const std::vector<RelativeMotion>& motions, const HandEyeParams& p) {
+HandEyeResult solve_hand_eye(const std::vector<RelativeMotion>& motions, const HandEyeParams& p,
+                             const TranslationPrior* prior) {
   HandEyeResult res;
   res.excitation = check_excitation(motions, p);
-  if (!res.excitation.sufficient) {
+  const bool use_prior = !res.excitation.sufficient && res.excitation.rotation_sufficient && prior;
+  if (!res.excitation.sufficient && !use_prior) {
     res.reason = res.excitation.reason;
     return res;
   }
+  res.translation_from_prior = use_prior;
+  const Vec6 info = information_diagonal(p);
+  // The prior's weight in the whitened cost, and in the closed form's unit-weight rows.
+  const double w_prior = use_prior ? 1.0 / (prior->sigma_m * prior->sigma_m) : 0.0;
+  const Vec3 t_prior = use_prior ? Vec3(prior->t_CSo_m) : Vec3::Zero();
   Pose X;
   X.R = hand_eye_rotation(motions, p.min_motion_rotation_deg * kDegToRad);
-  X.p = hand_eye_translation(motions, X.R);
+  X.p = hand_eye_translation(motions, X.R, t_prior, w_prior / info(0));
   res.T_CSo_closed_form = X;
 
-  const Vec6 info = information_diagonal(p);
   // Robust cost: sum of Huber(e_i), e_i the whitened residual norm of motion i.
   auto evaluate = [&](const Pose& Xe, Mat6* H, Vec6* g, int* inliers, double* sum_e2) {
     double cost = 0.0;
@@ -145,6 +165,15 @@ HandEyeResult solve_hand_eye(const std::vector<RelativeMotion>& motions, const H
         const Eigen::Matrix<double, 6, 6> JtW = J.transpose() * info.asDiagonal();
         *H += w * JtW * J;
         *g += w * JtW * r;
+      }
+    }
+    if (w_prior > 0.0) {
+      // (t_X - t_prior) / sigma; d t_X / d rho = R_X under the right perturbation.
+      const Vec3 r = Xe.p - t_prior;
+      cost += 0.5 * w_prior * r.squaredNorm();
+      if (H) {
+        H->topLeftCorner<3, 3>() += w_prior * Xe.R.transpose() * Xe.R;
+        g->head<3>() += w_prior * Xe.R.transpose() * r;
       }
     }
     return cost;

@@ -1,5 +1,6 @@
 #include "viso/calib/sonar_camera_calibration.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace viso::calib {
@@ -59,7 +60,17 @@ bool SonarCameraCalibration::update() {
     if (n < motions_at_last_try_ + static_cast<size_t>(std::max(1, s.coarse_solve_every))) return false;
     motions_at_last_try_ = n;
     coarse_result_ = coarse_.solve();
-    last_reason_ = coarse_result_.ok ? "coarse ok" : coarse_result_.reason;
+    if (!coarse_result_.ok && coarse_result_.excitation.rotation_sufficient && s.coarse_translation_wait_s > 0.0 &&
+        coarse_.data_seconds() >= s.coarse_translation_wait_s) {
+      // Never block on the translation: the rotation is known, the refined stage registers the
+      // translation against the landmarks.
+      const TranslationPrior prior{translation_prior_, s.translation_prior_sigma_m};
+      coarse_result_ = coarse_.solve(&prior);
+    }
+    last_reason_ = !coarse_result_.ok ? coarse_result_.reason
+                   : coarse_result_.translation_from_prior
+                       ? "coarse ok, translation from the prior (" + coarse_result_.excitation.observable + ")"
+                       : "coarse ok";
     if (!coarse_result_.ok) return false;
     stage_ = Stage::Refined;
     return true;
@@ -76,9 +87,14 @@ bool SonarCameraCalibration::update() {
   last_reason_ = r.ok ? "refined ok" : r.reason;
   if (r.ok) {
     // Iterate while it improves: stop once successive estimates agree.
-    const bool converged =
-        have_prev && rotation_angle_between(r.T_CSo.R, refined_result_.T_CSo.R) < s.converged_rotation_deg * kDeg &&
-        (r.T_CSo.p - refined_result_.T_CSo.p).norm() < s.converged_translation_m;
+    // Successive estimates that agree within the fixed limits, or within converged_sigmas of the
+    // estimate's own sigma (the noise of a re-solve on a few more scans), end it.
+    const double sig_rot = std::sqrt(r.covariance.bottomRightCorner<3, 3>().trace());
+    const double sig_pos = std::sqrt(r.covariance.topLeftCorner<3, 3>().trace());
+    const double lim_rot = std::max(s.converged_rotation_deg * kDeg, s.converged_sigmas * sig_rot);
+    const double lim_pos = std::max(s.converged_translation_m, s.converged_sigmas * sig_pos);
+    const bool converged = have_prev && rotation_angle_between(r.T_CSo.R, refined_result_.T_CSo.R) < lim_rot &&
+                           (r.T_CSo.p - refined_result_.T_CSo.p).norm() < lim_pos;
     refined_result_ = r;
     if (converged) {
       stage_ = Stage::Done;
@@ -125,6 +141,9 @@ ExtrinsicPrior SonarCameraCalibration::prior() const {
 void SonarCameraCalibration::fill(CalibrationFile* f) const {
   if (coarse_result_.ok) {
     f->coarse = SonarCameraEstimate{coarse_result_.T_CSo, coarse_result_.covariance, coarse_data_s(), "ok"};
+    if (coarse_result_.translation_from_prior)
+      f->coarse->status = "ok; the translation from the prior, which the motions constrain poorly (" +
+                          coarse_result_.excitation.observable + ")";
   } else {
     f->coarse.reset();
     f->coarse_status = from_init_ ? "skipped: started from --init"

@@ -1,4 +1,5 @@
 // Coarse stage: hand-eye A X = X B (paper Eq. 4) against synthetic truth.
+#include <Eigen/Eigenvalues>
 #include <catch2/catch.hpp>
 #include <random>
 
@@ -214,4 +215,49 @@ TEST_CASE("non-finite poses are ignored, not propagated", "[calib][hand_eye]") {
   for (const auto& m : cal.motions()) REQUIRE(m.A.p.allFinite());
   CHECK(rotation_angle_between(r.T_CSo.R, X.R) < 1e-6);
   CHECK((r.T_CSo.p - X.p).norm() < 1e-6);
+}
+
+TEST_CASE("hand-eye on a mostly-yaw loop: the rotation from the motions, the translation from the prior",
+          "[calib][hand_eye]") {
+  // A loop: yaw of 10-30 deg per motion about the camera's vertical, with a few degrees of roll
+  // and pitch. The rotation is excited about two axes, but (R_A - I) t = 0 along the yaw axis:
+  // the translation is poorly constrained there.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const Pose X = test::true_T_CSo();
+  const Vec3 yaw_C(0.0, -1.0, 0.0);  // the camera's y points down: yaw is about it
+  std::vector<RelativeMotion> ms;
+  for (int i = 0; i < 60; ++i) {
+    const Vec3 phi_A = yaw_C * (10.0 + 20.0 * std::abs(U(rng))) * kDeg * (U(rng) > 0 ? 1 : -1) +
+                       Vec3(U(rng), 0.0, U(rng)) * 4.0 * kDeg;
+    const Pose A(so3_exp(phi_A), Vec3(0.5 * U(rng), 0.05 * U(rng), 0.5 * U(rng)));
+    const Pose B = X.inverse() * A * X;
+    ms.push_back({noisy(A, 0.002, 0.001, rng), noisy(B, 0.002, 0.001, rng)});
+  }
+  HandEyeParams p;
+  const HandEyeResult blocked = solve_hand_eye(ms, p);
+  INFO(blocked.reason << " | " << blocked.excitation.observable);
+  REQUIRE_FALSE(blocked.ok);
+  CHECK(blocked.reason.find("translation poorly constrained") != std::string::npos);
+  CHECK(blocked.excitation.rotation_sufficient);
+  // What the motions leave unconstrained is stated: the yaw axis, for the translation.
+  CHECK(std::abs(blocked.excitation.weakest_translation_dir.dot(yaw_C)) > 0.95);
+
+  TranslationPrior prior;  // zero, 0.3 m: the sonar within ~30 cm of the camera
+  const HandEyeResult r = solve_hand_eye(ms, p, &prior);
+  REQUIRE(r.ok);
+  CHECK(r.translation_from_prior);
+  const Vec6 e = error_of(r.T_CSo, X);
+  INFO("rotation error " << e.tail<3>().norm() / kDeg << " deg, translation error " << e.head<3>().transpose());
+  CHECK(e.tail<3>().norm() < 0.3 * kDeg);
+  // Across the yaw axis the motions fix the translation; along it the prior pulls it towards 0.
+  const Vec3 t_err = r.T_CSo.p - X.p;
+  const Vec3 across = t_err - t_err.dot(yaw_C) * yaw_C;
+  CHECK(across.norm() < 0.02);
+  // The stated sigma is largest along the yaw axis, and covers the error there.
+  const Mat3 Ct = r.T_CSo.R * r.covariance.topLeftCorner<3, 3>() * r.T_CSo.R.transpose();  // camera frame
+  const double s_along = std::sqrt(yaw_C.dot(Ct * yaw_C));
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(Ct);
+  CHECK(s_along > 0.9 * std::sqrt(es.eigenvalues()(2)));
+  CHECK(std::abs(t_err.dot(yaw_C)) < 3.0 * s_along + 0.002);
 }

@@ -75,3 +75,77 @@ TEST_CASE("start-up calibration: coarse, then refined, then a floored prior", "[
   WARN("coarse " << coarse_r << " deg " << coarse_t << " m after " << cal.coarse_data_s() << " s; refined " << ref_r
                  << " deg " << ref_t << " m after " << cal.refined_data_s() << " s more");
 }
+
+TEST_CASE("start-up calibration never blocks on a mostly-yaw sweep: the translation from the prior",
+          "[calib][session]") {
+  constexpr double kDeg = M_PI / 180.0;
+  const test::TankScene tank = test::tank_corner();
+  const Pose X = test::true_T_CSo();
+  // The camera yaws across the tank corner with little pitch: the hand-eye translation along the
+  // yaw axis stays poorly constrained.
+  auto T_WC_at = [](double t) {
+    const Vec3 eye(1.2 + 0.4 * std::sin(0.21 * t), 1.8 + 0.4 * std::cos(0.17 * t), 1.1 + 0.1 * std::sin(0.33 * t));
+    const double yaw = 0.62 + 0.5 * std::sin(0.45 * t);
+    const Vec3 target = eye + Vec3(3.0 * std::cos(yaw), 3.0 * std::sin(yaw), -0.6 + 0.2 * std::sin(0.61 * t));
+    return test::look_at(eye, target);
+  };
+  auto run = [&](double wait_s, double max_t, double* t_coarse, double* t_done) {
+    CalibParams params;
+    params.session.coarse_translation_wait_s = wait_s;
+    SonarCameraCalibration cal(params);
+    std::mt19937 rng(37);
+    std::normal_distribution<double> n(0.0, 1.0);
+    const Pose T_WSo0 = T_WC_at(0.023) * X;
+    std::vector<Vec3> landmarks;
+    *t_coarse = *t_done = -1;
+    for (int k = 0; k <= max_t * 20 && cal.stage() != Stage::Done; ++k) {
+      const double t = k / 20.0;
+      cal.add_camera_pose(sec_to_ns(t), T_WC_at(t));
+      if (k % 20 == 0) {
+        auto add = test::camera_landmarks(tank, T_WC_at(t), 150, 458.0, 752, 480, 8.0, 0.02, rng);
+        landmarks.insert(landmarks.end(), add.begin(), add.end());
+        if (landmarks.size() > 2250) landmarks.erase(landmarks.begin(), landmarks.begin() + 150);
+        cal.set_landmarks(landmarks);
+      }
+      if (k % 4 == 0) {
+        const double ts = t + 0.023;
+        Vec6 d;
+        for (int i = 0; i < 3; ++i) d(i) = 0.003 * n(rng), d(i + 3) = 0.1 * kDeg * n(rng);
+        cal.add_sonar_pose(sec_to_ns(ts), retract_right(T_WSo0.inverse() * T_WC_at(ts) * X, d));
+        if (cal.stage() == Stage::Refined)
+          cal.add_sonar_scan(sec_to_ns(ts), test::sonar_scan(tank, T_WC_at(ts) * X, 128, 32, 0.02, rng));
+      }
+      const Stage before = cal.stage();
+      if (cal.update()) {
+        if (before == Stage::Coarse) *t_coarse = t;
+        if (cal.stage() == Stage::Done) *t_done = t;
+      }
+    }
+    return cal;
+  };
+  double t_coarse = 0, t_done = 0;
+  // The default: the coarse rotation and the prior's translation after 15 s, then the refined stage.
+  const SonarCameraCalibration cal = run(CalibParams().session.coarse_translation_wait_s, 40.0, &t_coarse, &t_done);
+  INFO(cal.status() << "; coarse at " << t_coarse << " s, done at " << t_done << " s");
+  REQUIRE(cal.coarse_result().ok);
+  CHECK(cal.coarse_result().translation_from_prior);
+  CHECK(t_coarse >= CalibParams().session.coarse_translation_wait_s);
+  REQUIRE(cal.stage() == Stage::Done);
+  // Waiting for the translation instead: by then the coarse stage still waits, and says why.
+  double t_c2 = 0, t_d2 = 0;
+  const SonarCameraCalibration waiting = run(0.0, t_done, &t_c2, &t_d2);
+  INFO(waiting.status());
+  CHECK(waiting.stage() == Stage::Coarse);
+  CHECK(waiting.status().find("translation poorly constrained") != std::string::npos);
+  REQUIRE(cal.refined_result().ok);
+  const double ref_r = rotation_angle_between(cal.refined_result().T_CSo.R, X.R) / kDeg;
+  const double ref_t = (cal.refined_result().T_CSo.p - X.p).norm();
+  INFO("refined " << ref_r << " deg, " << ref_t << " m");
+  CHECK(ref_r < 1.0);
+  CHECK(ref_t < 0.03);
+  CalibrationFile f;
+  cal.fill(&f);
+  REQUIRE(f.coarse);
+  CHECK(f.coarse->status.find("translation from the prior") != std::string::npos);
+  CHECK(f.coarse->status.find("translation information") != std::string::npos);
+}

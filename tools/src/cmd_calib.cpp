@@ -36,6 +36,7 @@ void print_result(const CalibrationRunResult& r, const std::string& out) {
     if (s.error)
       std::printf(", error vs truth %.3f deg / %.2f cm", s.error->rotation_deg, 100.0 * s.error->translation_m);
     std::printf("\n");
+    if (s.estimate->status != "ok") std::printf("           %s\n", s.estimate->status.c_str());
   }
   if (!r.T_C0So_true) std::printf("  (no world/truth.yaml T_C0So: no errors)\n");
   for (size_t i = 0; i < r.warnings.size() && i < 10; ++i) std::printf("  warning: %s\n", r.warnings[i].c_str());

@@ -94,8 +94,8 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   std::sort(feats.begin(), feats.end(), [](const auto* a, const auto* b) { return a->size() > b->size(); });
   if (static_cast<int>(feats.size()) > params_.max_features) feats.resize(params_.max_features);
   if (static_cast<int>(feats.size()) < params_.min_features) {
-    res.reason = "dynamic: " + fmt("%.0f features tracked over the window (%.0f needed)", double(feats.size()),
-                                   params_.min_features);
+    res.reason = "dynamic: " +
+                 fmt("%.0f features tracked over the window (%.0f needed)", double(feats.size()), params_.min_features);
     return res;
   }
 
@@ -269,8 +269,8 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   }
   const double rms_px = nobs > behind ? rig_.fu0 * std::sqrt(sq / (nobs - behind)) : 1e9;
   if (!(rms_px <= params_.max_rms_px) || behind > nobs / 10) {
-    res.reason = "dynamic: the bearings do not fit " + fmt("(residual RMS %.2f px, %.0f behind the camera)", rms_px,
-                                                           double(behind));
+    res.reason = "dynamic: the bearings do not fit " +
+                 fmt("(residual RMS %.2f px, %.0f behind the camera)", rms_px, double(behind));
     return res;
   }
 
@@ -299,8 +299,8 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   res.P = sig.cwiseProduct(sig).asDiagonal();
   res.t_ns = fr[K - 1]->t_ns + td_ns;
   res.ok = true;
-  res.reason = "dynamic: visual-inertial alignment of " + fmt("%.0f features over %.0f frames (%.2f s)",
-                                                               double(feats.size()), K, tK) +
+  res.reason = "dynamic: visual-inertial alignment of " +
+               fmt("%.0f features over %.0f frames (%.2f s)", double(feats.size()), K, tK) +
                fmt(", speed %.2f m/s, unconstrained gravity %.3f m/s^2, bearing residual %.2f px", v_K.norm(),
                    g_free.norm(), rms_px);
   return res;

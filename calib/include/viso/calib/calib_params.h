@@ -99,11 +99,19 @@ struct SessionParams {
   int refined_solve_every = 4;                // new scans between refined solves
   double converged_rotation_deg = 0.05;       // successive refined results closer than this ...
   double converged_translation_m = 0.002;     // ... end the refined stage
+  double converged_sigmas = 1.0;              // ... as do results within this many of their sigma
   int refined_max_solves = 12;                // the stage ends after this many solves regardless
   double prior_min_sigma_rotation_deg = 0.2;  // floor added to the hand-over covariance
   double prior_min_sigma_translation_m = 0.005;
   double landmark_window_s = 20.0;  // camera landmarks older than this are dropped
   int max_landmarks = 8000;         // newest landmarks kept for the refined stage
+  // Calibration that never blocks: when the coarse stage's rotation is excited but its
+  // translation is still poorly constrained after this much pose data (pure yaw leaves the
+  // translation along the yaw axis unobservable), it hands over with the translation from the
+  // prior (sensor.yaml's, or zero) of this sigma; the refined stage's registration constrains
+  // the translation without rotation. 0: wait for the translation.
+  double coarse_translation_wait_s = 15.0;
+  double translation_prior_sigma_m = 0.3;
 
   template <class V>
   void visit(V& v) {
@@ -113,11 +121,16 @@ struct SessionParams {
     v("refined_solve_every", refined_solve_every, "new scans between refined solves");
     v("converged_rotation_deg", converged_rotation_deg, "refined convergence (rotation)");
     v("converged_translation_m", converged_translation_m, "refined convergence (translation)");
+    v("converged_sigmas", converged_sigmas,
+      "refined convergence: successive results within this many of their own sigma (0: the fixed limits only)");
     v("refined_max_solves", refined_max_solves, "refined solves before the stage ends");
     v("prior_min_sigma_rotation_deg", prior_min_sigma_rotation_deg, "hand-over floor [deg]");
     v("prior_min_sigma_translation_m", prior_min_sigma_translation_m, "hand-over floor [m]");
     v("landmark_window_s", landmark_window_s, "age limit of camera landmarks [s]");
     v("max_landmarks", max_landmarks, "newest camera landmarks kept");
+    v("coarse_translation_wait_s", coarse_translation_wait_s,
+      "pose data after which a rotation-excited coarse stage hands over with the translation prior [s] (0: wait)");
+    v("translation_prior_sigma_m", translation_prior_sigma_m, "sigma of that translation prior [m]");
   }
 };
 

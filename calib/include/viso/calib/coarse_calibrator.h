@@ -26,7 +26,9 @@ class CoarseCalibrator {
   void add_pair(TimeNs t_ns, const Pose& T_WC, const Pose& T_So0So);
 
   // Hand-eye on everything collected so far; ok = false with the reason while not excited.
-  HandEyeResult solve() const { return solve_hand_eye(motions_, params_); }
+  HandEyeResult solve(const TranslationPrior* prior = nullptr) const {
+    return solve_hand_eye(motions_, params_, prior);
+  }
 
   const std::vector<RelativeMotion>& motions() const { return motions_; }
   int pairs_kept() const { return static_cast<int>(keyframes_.size()); }

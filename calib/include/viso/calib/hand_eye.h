@@ -25,16 +25,25 @@ struct Excitation {
   double total_translation_m = 0.0;                           // sum of |t_A|
   int motions = 0;
   int rotating_motions = 0;  // motions above min_motion_rotation_deg
+  // The least excited directions: the rotation axis (in the camera frame) about which the
+  // motions turned least, and the camera-frame direction of t_CSo they constrain least (under
+  // pure yaw: along the yaw axis, where (R_A - I) t = 0).
+  Eigen::Vector3d weakest_rotation_axis = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d weakest_translation_dir = Eigen::Vector3d::UnitZ();
   bool sufficient = false;
-  std::string reason;  // why not, in words (empty when sufficient)
+  bool rotation_sufficient = false;  // the rotation checks pass (the translation may not)
+  std::string reason;                // why not, in words (empty when sufficient)
+  std::string observable;            // what the motions make observable, in words
 };
 
 Excitation check_excitation(const std::vector<RelativeMotion>& motions, const HandEyeParams& p);
 
 // Closed-form R_CSo from the rotation axes (Kabsch / orthogonal Procrustes on log R).
 Mat3 hand_eye_rotation(const std::vector<RelativeMotion>& motions, double min_rotation_rad);
-// Linear least-squares t_CSo given R_CSo.
-Vec3 hand_eye_translation(const std::vector<RelativeMotion>& motions, const Mat3& R_CSo);
+// Linear least-squares t_CSo given R_CSo; prior_weight > 0 adds prior_weight |t - t_prior|^2
+// (in the rows' unit weight) for motions that leave a direction of t unconstrained.
+Vec3 hand_eye_translation(const std::vector<RelativeMotion>& motions, const Mat3& R_CSo,
+                          const Vec3& t_prior = Vec3::Zero(), double prior_weight = 0.0);
 
 // Eq. 4 residual of one motion, r = (t(A X) - t(X B), log(R(A X)^T R(X B))), unwhitened, and its
 // Jacobian with respect to the right perturbation of X (se3_covariance.h).
@@ -50,10 +59,22 @@ struct HandEyeResult {
   int iterations = 0;
   int inliers = 0;            // motions with Huber weight 1
   double whitened_rms = 0.0;  // RMS of whitened residual norms / sqrt(6)
+  // Solved with the translation prior because the motions did not constrain it (its weakest
+  // direction is excitation.weakest_translation_dir); the covariance includes the prior.
+  bool translation_from_prior = false;
+};
+
+// A prior on t_CSo for motions that constrain the rotation but not the translation: the mean
+// (sensor.yaml's, or zero) and an isotropic sigma.
+struct TranslationPrior {
+  Eigen::Vector3d t_CSo_m = Eigen::Vector3d::Zero();
+  double sigma_m = 0.3;
 };
 
 // Excitation check, closed form, robust refinement. Returns ok = false with the reason instead
-// of a poorly constrained answer.
-HandEyeResult solve_hand_eye(const std::vector<RelativeMotion>& motions, const HandEyeParams& p);
+// of a poorly constrained answer; with a translation prior, motions whose rotation is excited
+// but whose translation is not are solved with it (translation_from_prior).
+HandEyeResult solve_hand_eye(const std::vector<RelativeMotion>& motions, const HandEyeParams& p,
+                             const TranslationPrior* prior = nullptr);
 
 }  // namespace viso::calib

@@ -34,6 +34,10 @@ class SonarCameraCalibration {
   // Skip the coarse stage (e.g. `viso calib --init FILE`): refine from a given T_CSo.
   void start_from(const Pose& T_CSo, const Mat6& covariance);
 
+  // The translation the coarse stage falls back on when its motions leave it unconstrained
+  // (SessionParams::coarse_translation_wait_s): sensor.yaml's t_C0So, say; zero by default.
+  void set_translation_prior(const Vec3& t_CSo_m) { translation_prior_ = t_CSo_m; }
+
   void add_camera_pose(TimeNs t_ns, const Pose& T_WC);
   void add_sonar_pose(TimeNs t_ns, const Pose& T_So0So);
   void add_sonar_scan(TimeNs t_ns, const std::vector<Eigen::Vector3f>& points_So_m);
@@ -69,6 +73,7 @@ class SonarCameraCalibration {
   bool from_init_ = false;
   Pose init_T_CSo_;
   Mat6 init_cov_ = Mat6::Zero();
+  Vec3 translation_prior_ = Vec3::Zero();
   size_t motions_at_last_try_ = 0;
   int frames_at_last_solve_ = 0, refined_solves_ = 0, frames_added_ = 0;
   TimeNs last_scan_ns_ = -1, first_refined_ns_ = -1, last_refined_ns_ = -1;

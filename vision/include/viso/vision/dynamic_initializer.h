@@ -35,15 +35,15 @@
 namespace viso::vision {
 
 struct DynamicInitParams {
-  bool enabled = true;             // initialise while moving when the static initialiser refuses
-  double window_s = 2.0;           // tracks and IMU aligned
-  int min_frames = 10;             // frames in the window
-  int min_observations = 4;        // bearings (left and right) a feature needs to be used
-  int min_features = 25;           // features used
-  int max_features = 150;          // the longest tracks
-  int max_iterations = 5;          // Gauss-Newton on the gyro bias
-  double max_gravity_error = 0.05;  // relative error of the unconstrained |g| accepted
-  double max_rms_px = 2.5;          // RMS of the bearing residuals accepted, px
+  bool enabled = true;                      // initialise while moving when the static initialiser refuses
+  double window_s = 2.0;                    // tracks and IMU aligned
+  int min_frames = 10;                      // frames in the window
+  int min_observations = 4;                 // bearings (left and right) a feature needs to be used
+  int min_features = 25;                    // features used
+  int max_features = 150;                   // the longest tracks
+  int max_iterations = 5;                   // Gauss-Newton on the gyro bias
+  double max_gravity_error = 0.05;          // relative error of the unconstrained |g| accepted
+  double max_rms_px = 2.5;                  // RMS of the bearing residuals accepted, px
   double min_sigma_roll_pitch_rad = 0.005;  // floors of the initial covariance
   double min_sigma_velocity_mps = 0.02;
   double min_sigma_gyro_bias = 1e-3;
