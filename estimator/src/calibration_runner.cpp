@@ -63,6 +63,15 @@ bool CalibrationRunner::on_scan(const SonarScan& scan, const Pose& T_WC0_at_ping
   return false;
 }
 
+std::string CalibrationRunner::status() const {
+  std::string s = session_.status();
+  if (session_.stage() == calib::Stage::Coarse && scans_ >= 10 && 2 * odometry_failures_ > scans_)
+    s += "; the sonar odometry registered only " + std::to_string(scans_ - odometry_failures_) + " of " +
+         std::to_string(scans_) +
+         " scans (too few surface features, or one plane in view), so the hand-eye stage has no sonar motion";
+  return s;
+}
+
 cv::Mat draw_overlay(const OverlayPair& pair, const CameraIntrinsics& K, const Pose& T_C0So, int* n_drawn) {
   // Points into the camera at the image time: T_Cimage_So = T_WCimage^-1 T_WCping T_C0So.
   const Pose T_CimgSo = pair.T_WC_image.inverse() * pair.T_WC_scan * T_C0So;
@@ -74,7 +83,7 @@ void fill_sonar_camera(const CalibrationRunner& run, const filter::Filter& filte
   run.session().fill(file);
   file->online.reset();
   if (!run.done()) {
-    file->online_status = "not run: calibration not finished (" + run.session().status() + ")";
+    file->online_status = "not run: calibration not finished (" + run.status() + ")";
     return;
   }
   const filter::PoseBlock* b = sonar ? sonar->extrinsic_block() : nullptr;

@@ -228,7 +228,7 @@ void System::emit(const Event& e) {
 void System::start_sonar_from_calibration() {
   const calib::ExtrinsicPrior prior = calib_->prior();
   if (prior.source.empty()) {
-    emit(make_event(calib_->done_t_ns(), EventKind::CalibrationFailed, Sensor::Sonar, {}, calib_->session().status()));
+    emit(make_event(calib_->done_t_ns(), EventKind::CalibrationFailed, Sensor::Sonar, {}, calib_->status()));
     return;
   }
   // Hand-over: T_ISo = T_IC0 T_C0So with T_IC0 fixed, so the right-perturbation covariance of
@@ -240,8 +240,7 @@ void System::start_sonar_from_calibration() {
   sonar_ = std::make_unique<sonar::SonarUpdater>(visual_->msckf().T_IC(0) * prior.T_CSo, p);
   sonar_->attach(filter_);
   emit(make_event(calib_->done_t_ns(), EventKind::CalibrationDone, Sensor::Sonar,
-                  {p.extrinsic_sigma_rad, p.extrinsic_sigma_m, 0, 0, 0, 0},
-                  prior.source + ", " + calib_->session().status()));
+                  {p.extrinsic_sigma_rad, p.extrinsic_sigma_m, 0, 0, 0, 0}, prior.source + ", " + calib_->status()));
 }
 
 void System::record_pose(TimeNs t_ns) {

@@ -78,7 +78,7 @@ CalibrationRunResult run_calibration(const CalibrationRunOptions& opt) {
   }
   r.data_s = t0 < 0 ? 0.0 : ns_to_sec(t_last - t0);
   r.calibration_s = run->seconds_to_done();
-  r.status = run->session().status();
+  r.status = run->status();
   r.odometry_failures = run->odometry_failures();
   r.scans = run->scans();
   r.warnings = events.lines();

@@ -54,6 +54,9 @@ class CalibrationRunner {
   }
   TimeNs done_t_ns() const { return t_done_ns_; }
   long long odometry_failures() const { return odometry_failures_; }
+  // The session's status, and while the coarse stage waits on a sonar odometry that registers
+  // few scans, that too (a sonar that sees one plane gives the hand-eye no motion).
+  std::string status() const;
   long long scans() const { return scans_; }
   const std::optional<OverlayPair>& overlay_pair() const { return overlay_; }
 
