@@ -124,6 +124,18 @@ init_dynamic:  # initialisation while moving (visual-inertial alignment)
   min_sigma_velocity_mps: 0.02  # floor of the initial velocity sigma, m/s
   min_sigma_gyro_bias: 0.001  # floor of the initial gyro bias sigma, rad/s
   sigma_accel_bias: 0.05  # prior sigma of the accel bias, m/s^2
+init_dynamic_sonar:  # sio: initialisation while moving (the sonar odometry aligned with the IMU)
+  enabled: true  # sio: initialise while moving from the sonar odometry when no still window comes
+  window_s: 3  # seconds of registered scans aligned
+  min_scans: 8  # registered scans the alignment needs
+  sigma_position_m: 0.01  # noise of an odometry position (row weights), m
+  max_gravity_error: 0.05  # largest relative error of the unconstrained |g| accepted
+  min_sigma_roll_pitch_rad: 0.01  # floor of the initial roll/pitch sigma, rad
+  min_sigma_velocity_mps: 0.03  # floor of the initial velocity sigma, m/s
+  min_sigma_gyro_bias: 0.002  # floor of the initial gyro bias sigma, rad/s
+  sigma_accel_bias: 0.05  # prior sigma of the accel bias, m/s^2
+  still_max_translation_m: 0.02  # the sonar odometry moved more than this over the static initialiser's window: not still, m
+  still_max_rotation_deg: 0.5  # or turned more than this, deg
 sonar:  # sonar front-end and updater (paper III-C)
   preprocess:  # scan preprocessing
     range_min_m: 0.5  # minimum range kept [m]

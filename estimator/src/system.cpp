@@ -39,6 +39,10 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
       const Pose T_ISo = rig_.imu0.T_BS.inverse() * rig_.sonar0->T_BS;
       sonar_ =
           std::make_unique<sonar::SonarUpdater>(T_ISo, use_camera ? config_.sonar : config_.sonar.without_camera());
+      if (!use_camera && config_.init_dynamic_sonar.enabled)
+        sonar_dynamic_init_ =
+            std::make_unique<sonar::SonarDynamicInitializer>(config_.init_dynamic_sonar, sonar::SonarOdometryParams{},
+                                                             T_ISo, filter_.imu_noise(), config_.filter.gravity_mps2);
     }
   }
   if (config_.run.build_map && rig_.sonar0)
@@ -75,6 +79,7 @@ void System::on_initialized(TimeNs t_ns) {
   if (visual_) visual_->attach(filter_);
   if (sonar_) sonar_->attach(filter_);
   dynamic_init_.reset();
+  sonar_dynamic_init_.reset();
   if (filter_.init_status().rfind("fallback", 0) == 0) {
     emit(make_event(t_ns, EventKind::StartWhileMoving, Sensor::Imu,
                     {config_.filter.init.fallback_after_s, 0, 0, 0, 0, 0}, filter_.init_status()));
@@ -86,6 +91,19 @@ void System::try_dynamic_init() {
   dynamic_init_->add_frame(visual_->last_tracks());
   if (filter_.init_status().rfind("moving", 0) != 0) return;
   const filter::InitResult r = dynamic_init_->try_initialize(filter_.imu_buffer());
+  dynamic_status_ = r.reason;
+  if (!r.ok) return;
+  filter_.initialize(r.t_ns, r.x, r.P, r.reason);
+  on_initialized(r.t_ns);
+}
+
+void System::try_sonar_dynamic_init(const SonarScan& s) {
+  // SIO: the sonar odometry aligned with the IMU, while the static initialiser sees motion.
+  sonar_dynamic_init_->add_scan(s);
+  const filter::MotionNote note = sonar_dynamic_init_->motion_over(config_.filter.init.window_s);
+  if (note.t_to_ns >= note.t_from_ns) filter_.note_motion(note);
+  if (filter_.init_status().rfind("moving", 0) != 0) return;
+  const filter::InitResult r = sonar_dynamic_init_->try_initialize(filter_.imu_buffer());
   dynamic_status_ = r.reason;
   if (!r.ok) return;
   filter_.initialize(r.t_ns, r.x, r.P, r.reason);
@@ -158,6 +176,7 @@ void System::on_scan(const SonarScan& s) {
   ++counts_.scans;
   if (!filter_.initialized()) {
     ++counts_.scans_before_init;
+    if (sonar_dynamic_init_) try_sonar_dynamic_init(s);
     return;
   }
   if (calib_ && !sonar_) {

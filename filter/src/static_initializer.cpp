@@ -130,8 +130,10 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
     sig << params_.sigma_roll_pitch_rad, params_.sigma_roll_pitch_rad, params_.sigma_yaw_rad,
         Vec3::Constant(params_.sigma_position_m), Vec3::Constant(params_.sigma_velocity_mps),
         Vec3::Constant(params_.sigma_gyro_bias), Vec3::Constant(params_.sigma_accel_bias);
-    res.reason = "still for " + fmt("%.2f s (accel std %.4f m/s^2", params_.window_s, lp.accel.maxCoeff()) +
-                 fmt(" below %.0f Hz, %.3f m/s^2 in all)", params_.lowpass_hz, a_std_raw.maxCoeff());
+    res.reason =
+        "still for " + fmt("%.2f s (accel std %.4f m/s^2", params_.window_s, lp.accel.maxCoeff()) +
+        (params_.lowpass_hz > 0.0 ? fmt(" below %.0f Hz, %.3f m/s^2 in all)", params_.lowpass_hz, a_std_raw.maxCoeff())
+                                  : std::string(")"));
   } else {
     res.x.b_g.setZero();
     res.x.b_a.setZero();

@@ -68,3 +68,33 @@ TEST_CASE("a start moving from the first sample initialises by the alignment and
   INFO("ATE " << r.accuracy->ate.trans.rmse << " m, " << r.trans_rmse_percent << " %");
   CHECK(r.accuracy->ate.trans.rmse < 0.03);
 }
+
+TEST_CASE("sio: a start moving from the first sample initialises from the sonar odometry and tracks",
+          "[start][integration]") {
+  viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+  c.duration_s = 12.0;
+  c.seed = 3;
+  c.trajectory.still_s = 0.0;
+  c.trajectory.ramp_s = 0.2;
+  c.camera.enabled = false;  // SIO: the sonar alone sees the motion
+  const auto dir = viso_test::process_temp_dir() / "start_moving_sio";
+  std::filesystem::remove_all(dir);
+  viso::sim::simulate_sequence(c, (dir / "seq").string());
+  viso::RunOptions o;
+  o.sequence = (dir / "seq").string();
+  o.out_dir = (dir / "run").string();
+  o.config.run.mode = "sio";
+  o.config.run.build_map = false;
+  o.write_map = false;
+  o.plots = false;
+  const viso::RunResult r = viso::run_sequence(o);
+  INFO(r.init_status);
+  // The cruise at constant velocity passes the IMU's still test; the odometry's motion refuses
+  // it, and after its 3 s window the sonar-inertial alignment starts the filter.
+  CHECK(r.init_status.find("dynamic (sonar): sonar-inertial alignment") != std::string::npos);
+  CHECK(r.init_after_s <= 3.5);
+  CHECK(r.event_counts.count("start_while_moving") == 0);
+  REQUIRE(r.accuracy);
+  INFO("ATE " << r.accuracy->ate.trans.rmse << " m, " << r.trans_rmse_percent << " %");
+  CHECK(r.accuracy->ate.trans.rmse < 0.05);
+}

@@ -108,6 +108,7 @@ class System {
   void note_image_motion();
   void note_camera_still();
   void try_dynamic_init();
+  void try_sonar_dynamic_init(const SonarScan& s);
   void on_initialized(TimeNs t_ns);
   void note_sonar_step(TimeNs t_ns, const sonar::SonarUpdateStep& st);  // timings, counts, health
   void start_sonar_from_calibration();
@@ -117,8 +118,9 @@ class System {
   RigCalibration rig_;
   filter::Filter filter_;
   std::unique_ptr<vision::VisualPipeline> visual_;
-  std::unique_ptr<vision::ImageMotionMeter> image_motion_;    // before initialisation only
-  std::unique_ptr<vision::DynamicInitializer> dynamic_init_;  // before initialisation only
+  std::unique_ptr<vision::ImageMotionMeter> image_motion_;              // before initialisation only
+  std::unique_ptr<vision::DynamicInitializer> dynamic_init_;            // before initialisation only
+  std::unique_ptr<sonar::SonarDynamicInitializer> sonar_dynamic_init_;  // sio, before initialisation
   std::string dynamic_status_;
   std::unique_ptr<sonar::SonarUpdater> sonar_;
   std::unique_ptr<map::Mapper> mapper_;

@@ -7,6 +7,7 @@
 #include "viso/filter/filter_health.h"
 #include "viso/filter/filter_params.h"
 #include "viso/map/map_params.h"
+#include "viso/sonar/sonar_dynamic_init.h"
 #include "viso/sonar/sonar_health.h"
 #include "viso/sonar/sonar_updater.h"
 #include "viso/vision/dynamic_initializer.h"
@@ -53,6 +54,7 @@ struct SystemConfig {
   vision::VisionHealthParams vision_health;
   vision::ImageMotionParams init_camera;
   vision::DynamicInitParams init_dynamic;
+  sonar::SonarDynamicInitParams init_dynamic_sonar;
   sonar::SonarUpdaterParams sonar;
   HealthParams health;
   map::MapParams map;
@@ -67,6 +69,8 @@ struct SystemConfig {
     v.section("vision_health", vision_health, "when the vision is declared lost");
     v.section("init_camera", init_camera, "the camera's check on the static initialiser's still windows");
     v.section("init_dynamic", init_dynamic, "initialisation while moving (visual-inertial alignment)");
+    v.section("init_dynamic_sonar", init_dynamic_sonar,
+              "sio: initialisation while moving (the sonar odometry aligned with the IMU)");
     v.section("sonar", sonar, "sonar front-end and updater (paper III-C)");
     v.section("health", health, "when the sonar is declared lost and the estimate diverged");
     v.section("map", map, "photometric dense map");
