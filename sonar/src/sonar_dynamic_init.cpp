@@ -119,10 +119,10 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
   pre = preintegrate(b_g);
 
   // Velocities and gravity (free, then with |g| fixed on the tangent of n).
-  const int n_v = 3 * K;
+  const Eigen::Index n_v = 3 * static_cast<Eigen::Index>(K), i_last = n_v - 3;
   auto solve = [&](bool fixed, const Vec3& n, const Eigen::Matrix<double, 3, 2>& Bt, Eigen::VectorXd* x,
                    Eigen::MatrixXd* N_out, double* chi2, int* rows) {
-    const int nx = n_v + (fixed ? 2 : 3);
+    const Eigen::Index nx = n_v + (fixed ? 2 : 3);
     Eigen::MatrixXd N = Eigen::MatrixXd::Zero(nx, nx);
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nx);
     std::vector<std::pair<Eigen::MatrixXd, Vec3>> all;
@@ -130,9 +130,10 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
       const double dt = pre[k].dt_s(), sba = params_.sigma_accel_bias;
       const Eigen::Matrix<double, 9, 9>& C = pre[k].covariance();
       Eigen::MatrixXd Jp = Eigen::MatrixXd::Zero(3, nx), Jv = Eigen::MatrixXd::Zero(3, nx);
-      Jp.block<3, 3>(0, 3 * k) = -dt * Mat3::Identity();
-      Jv.block<3, 3>(0, 3 * k) = -Mat3::Identity();
-      Jv.block<3, 3>(0, 3 * (k + 1)) = Mat3::Identity();
+      const Eigen::Index ik = 3 * static_cast<Eigen::Index>(k);
+      Jp.block<3, 3>(0, ik) = -dt * Mat3::Identity();
+      Jv.block<3, 3>(0, ik) = -Mat3::Identity();
+      Jv.block<3, 3>(0, ik + 3) = Mat3::Identity();
       Vec3 yp = R[k] * pre[k].dp() - (p[k + 1] - p[k]);
       Vec3 yv = R[k] * pre[k].dv();
       if (fixed) {
@@ -196,13 +197,13 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
   const Vec3 g = gravity_ * n + Bt * x.tail<2>();
   const double chi2_dof = chi2 / std::max(1, rows - static_cast<int>(x.size()));
   const Eigen::MatrixXd Cov = N.inverse() * std::max(1.0, chi2_dof);
-  const double sig_v = std::sqrt(Cov.block<3, 3>(3 * (K - 1), 3 * (K - 1)).trace() / 3.0);
+  const double sig_v = std::sqrt(Cov.block<3, 3>(i_last, i_last).trace() / 3.0);
   const double sig_tilt = std::sqrt(Cov.bottomRightCorner<2, 2>().trace() / 2.0) / gravity_;
   const double sig_bg = std::sqrt(A.inverse().trace() / 3.0 * rot_rss / std::max(1, 3 * (K - 1) - 3));
 
   const Mat3 R_W0 = Quat::FromTwoVectors(g.normalized(), -Vec3::UnitZ()).toRotationMatrix();
   res.x.R_WI = R_W0 * R[K - 1];
-  res.x.v_IinW = R_W0 * x.segment<3>(3 * (K - 1));
+  res.x.v_IinW = R_W0 * x.segment<3>(i_last);
   res.x.p_IinW = R_W0 * p[K - 1];
   res.x.b_g = b_g;
   res.x.b_a.setZero();
@@ -216,8 +217,8 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
   res.ok = true;
   res.reason = "dynamic (sonar): sonar-inertial alignment of " +
                fmt("%.0f scans over %.2f s", K, ns_to_sec(sc[K - 1].first - sc[0].first)) +
-               fmt(" (speed %.2f m/s, unconstrained gravity %.3f m/s^2, chi-square %.2f per dof)",
-                   res.x.v_IinW.norm(), g_free.norm(), chi2_dof);
+               fmt(" (speed %.2f m/s, unconstrained gravity %.3f m/s^2, chi-square %.2f per dof)", res.x.v_IinW.norm(),
+                   g_free.norm(), chi2_dof);
   return res;
 }
 

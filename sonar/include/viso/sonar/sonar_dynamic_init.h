@@ -22,11 +22,11 @@
 namespace viso::sonar {
 
 struct SonarDynamicInitParams {
-  bool enabled = true;               // SIO: initialise while moving when the static initialiser refuses
-  double window_s = 3.0;             // registered scans aligned
-  int min_scans = 8;                 // in the window
-  double sigma_position_m = 0.01;    // noise of an odometry position
-  double max_gravity_error = 0.05;   // relative error of the unconstrained |g| accepted
+  bool enabled = true;              // SIO: initialise while moving when the static initialiser refuses
+  double window_s = 3.0;            // registered scans aligned
+  int min_scans = 8;                // in the window
+  double sigma_position_m = 0.01;   // noise of an odometry position
+  double max_gravity_error = 0.05;  // relative error of the unconstrained |g| accepted
   double min_sigma_roll_pitch_rad = 0.01;
   double min_sigma_velocity_mps = 0.03;
   double min_sigma_gyro_bias = 2e-3;
@@ -56,8 +56,8 @@ struct SonarDynamicInitParams {
 class SonarDynamicInitializer {
  public:
   // T_ISo: the sonar extrinsic (known in SIO); noise: the IMU's densities.
-  SonarDynamicInitializer(const SonarDynamicInitParams& params, const SonarOdometryParams& odometry,
-                          const Pose& T_ISo, const ImuNoise& noise, double gravity_mps2);
+  SonarDynamicInitializer(const SonarDynamicInitParams& params, const SonarOdometryParams& odometry, const Pose& T_ISo,
+                          const ImuNoise& noise, double gravity_mps2);
   // Registers the scan; an unregistered scan restarts the window (the odometry goes on).
   void add_scan(const SonarScan& scan);
   int scans() const { return static_cast<int>(poses_.size()); }
