@@ -86,28 +86,28 @@ void System::on_initialized(TimeNs t_ns) {
   }
 }
 
-void System::try_dynamic_init() {
-  // The visual-inertial alignment, while the static initialiser sees motion.
-  dynamic_init_->add_frame(visual_->last_tracks());
-  if (filter_.init_status().rfind("moving", 0) != 0) return;
-  const filter::InitResult r = dynamic_init_->try_initialize(filter_.imu_buffer());
+bool System::static_sees_motion() const { return filter_.init_status().rfind("moving", 0) == 0; }
+
+void System::start_from_alignment(const filter::InitResult& r) {
   dynamic_status_ = r.reason;
   if (!r.ok) return;
   filter_.initialize(r.t_ns, r.x, r.P, r.reason);
   on_initialized(r.t_ns);
 }
 
+void System::try_dynamic_init() {
+  // The visual-inertial alignment, while the static initialiser sees motion.
+  dynamic_init_->add_frame(visual_->last_tracks());
+  if (static_sees_motion()) start_from_alignment(dynamic_init_->try_initialize(filter_.imu_buffer()));
+}
+
 void System::try_sonar_dynamic_init(const SonarScan& s) {
-  // SIO: the sonar odometry aligned with the IMU, while the static initialiser sees motion.
+  // SIO: the sonar odometry aligned with the IMU, while the static initialiser sees motion; its
+  // motion over the still window is the veto the camera gives in VIO.
   sonar_dynamic_init_->add_scan(s);
   const filter::MotionNote note = sonar_dynamic_init_->motion_over(config_.filter.init.window_s);
   if (note.t_to_ns >= note.t_from_ns) filter_.note_motion(note);
-  if (filter_.init_status().rfind("moving", 0) != 0) return;
-  const filter::InitResult r = sonar_dynamic_init_->try_initialize(filter_.imu_buffer());
-  dynamic_status_ = r.reason;
-  if (!r.ok) return;
-  filter_.initialize(r.t_ns, r.x, r.P, r.reason);
-  on_initialized(r.t_ns);
+  if (static_sees_motion()) start_from_alignment(sonar_dynamic_init_->try_initialize(filter_.imu_buffer()));
 }
 
 void System::on_frame(const StereoFrame& f) {

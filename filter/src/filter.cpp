@@ -240,9 +240,7 @@ double Filter::vibration_zupt_var(TimeNs t_new, TimeNs t_upd) const {
     if (s.t_ns >= t0) win.push_back(&s);
   const int n = static_cast<int>(win.size());
   const double rate_hz = (n - 1) / z.vibration_window_s;
-  const int box = params_.init.lowpass_hz > 0.0
-                      ? std::max(1, static_cast<int>(std::lround(rate_hz / (2.0 * params_.init.lowpass_hz))))
-                      : 1;
+  const int box = lowpass_box(rate_hz, params_.init.lowpass_hz);
   if (n < 4 * box) return -1.0;
   Vec3 sa = Vec3::Zero(), sa2 = Vec3::Zero();
   for (const ImuSample* s : win) sa += s->accel_mps2, sa2 += s->accel_mps2.cwiseProduct(s->accel_mps2);

@@ -6,16 +6,9 @@
 #include <cstdlib>
 #include <vector>
 
+#include "viso/core/text.h"
+
 namespace viso::filter {
-namespace {
-
-std::string fmt(const char* f, double a, double b) {
-  char buf[160];
-  std::snprintf(buf, sizeof(buf), f, a, b);
-  return buf;
-}
-
-}  // namespace
 
 LowPassStats lowpass_std(const std::vector<const ImuSample*>& win, int box) {
   // Two box averages of `box` samples in cascade (a triangle of 2 box - 1 taps): its side lobes
@@ -85,8 +78,7 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
   // Stillness is judged on the low-passed signals (docs/tuning.md, "filter"): vibration of
   // rotors, thrusters or a pump is high-frequency with a zero mean, motion is low-frequency.
   const double rate_hz = (n - 1) / params_.window_s;
-  const int box =
-      params_.lowpass_hz > 0.0 ? std::max(1, static_cast<int>(std::lround(rate_hz / (2.0 * params_.lowpass_hz)))) : 1;
+  const int box = lowpass_box(rate_hz, params_.lowpass_hz);
   if (n < 4 * box) {
     res.reason = "waiting for a full still window";
     return res;
@@ -99,16 +91,16 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
   const double sg_lp = noise_.gyroscope_noise_density * std::sqrt(rate_hz) * lp.noise_gain;
   const double lim_a = std::max(params_.max_accel_std, params_.noise_margin * sa_lp);
   const double lim_g = std::max(params_.max_gyro_std, params_.noise_margin * sg_lp);
-  const std::string band = params_.lowpass_hz > 0.0 ? fmt(" (below %.0f Hz)", params_.lowpass_hz, 0.0) : "";
+  const std::string band = params_.lowpass_hz > 0.0 ? strprintf(" (below %.0f Hz)", params_.lowpass_hz) : "";
   std::string moving;
   if (lp.accel.maxCoeff() > lim_a)
-    moving = fmt("moving: accel std %.3f m/s^2 > %.3f", lp.accel.maxCoeff(), lim_a) + band;
+    moving = strprintf("moving: accel std %.3f m/s^2 > %.3f", lp.accel.maxCoeff(), lim_a) + band;
   else if (lp.gyro.maxCoeff() > lim_g)
-    moving = fmt("moving: gyro std %.4f rad/s > %.4f", lp.gyro.maxCoeff(), lim_g) + band;
+    moving = strprintf("moving: gyro std %.4f rad/s > %.4f", lp.gyro.maxCoeff(), lim_g) + band;
   else if (g_mean.norm() > params_.max_gyro_mean)
-    moving = fmt("moving: mean rotation %.3f rad/s > %.3f", g_mean.norm(), params_.max_gyro_mean);
+    moving = strprintf("moving: mean rotation %.3f rad/s > %.3f", g_mean.norm(), params_.max_gyro_mean);
   else if (a_mean.norm() < 5.0 || a_mean.norm() > 15.0)
-    moving = fmt("accel norm %.2f m/s^2 is not gravity (limit %.0f..15)", a_mean.norm(), 5.0);
+    moving = strprintf("accel norm %.2f m/s^2 is not gravity (limit %.0f..15)", a_mean.norm(), 5.0);
   else if (note.t_to_ns > t0 && note.t_from_ns < t1)
     moving = "moving: " + note.reason;
   const double waited_s = ns_to_sec(t1 - first_sample_ns);
@@ -130,10 +122,10 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
     sig << params_.sigma_roll_pitch_rad, params_.sigma_roll_pitch_rad, params_.sigma_yaw_rad,
         Vec3::Constant(params_.sigma_position_m), Vec3::Constant(params_.sigma_velocity_mps),
         Vec3::Constant(params_.sigma_gyro_bias), Vec3::Constant(params_.sigma_accel_bias);
-    res.reason =
-        "still for " + fmt("%.2f s (accel std %.4f m/s^2", params_.window_s, lp.accel.maxCoeff()) +
-        (params_.lowpass_hz > 0.0 ? fmt(" below %.0f Hz, %.3f m/s^2 in all)", params_.lowpass_hz, a_std_raw.maxCoeff())
-                                  : std::string(")"));
+    res.reason = "still for " + strprintf("%.2f s (accel std %.4f m/s^2", params_.window_s, lp.accel.maxCoeff()) +
+                 (params_.lowpass_hz > 0.0
+                      ? strprintf(" below %.0f Hz, %.3f m/s^2 in all)", params_.lowpass_hz, a_std_raw.maxCoeff())
+                      : std::string(")"));
   } else {
     res.x.b_g.setZero();
     res.x.b_a.setZero();
@@ -141,8 +133,8 @@ InitResult StaticInitializer::try_initialize(const ImuBuffer& buffer, TimeNs fir
     sig << params_.fallback_sigma_roll_pitch_rad, params_.fallback_sigma_roll_pitch_rad, params_.sigma_yaw_rad,
         Vec3::Constant(params_.sigma_position_m), Vec3::Constant(params_.fallback_sigma_velocity_mps),
         Vec3::Constant(params_.fallback_sigma_gyro_bias), Vec3::Constant(params_.sigma_accel_bias);
-    res.reason = fmt("fallback: not still after %.1f s (limit %.1f s), initialised while moving", waited_s,
-                     params_.fallback_after_s) +
+    res.reason = strprintf("fallback: not still after %.1f s (limit %.1f s), initialised while moving", waited_s,
+                           params_.fallback_after_s) +
                  " (" + moving + ")";
   }
   res.P = sig.cwiseProduct(sig).asDiagonal();

@@ -8,18 +8,11 @@
 #include <cstdio>
 #include <vector>
 
+#include "viso/core/text.h"
+#include "viso/filter/gravity_alignment.h"
 #include "viso/filter/imu_preintegration.h"
 
 namespace viso::sonar {
-namespace {
-
-std::string fmt(const char* f, double a, double b = 0.0, double c = 0.0) {
-  char buf[200];
-  std::snprintf(buf, sizeof(buf), f, a, b, c);
-  return buf;
-}
-
-}  // namespace
 
 SonarDynamicInitializer::SonarDynamicInitializer(const SonarDynamicInitParams& params,
                                                  const SonarOdometryParams& odometry, const Pose& T_ISo,
@@ -55,8 +48,8 @@ filter::MotionNote SonarDynamicInitializer::motion_over(double window_s) const {
   if (d_max <= params_.still_max_translation_m && r_max * 180.0 / M_PI <= params_.still_max_rotation_deg) return note;
   note.t_from_ns = t_from;
   note.t_to_ns = t1;
-  note.reason = "the sonar odometry moved " + fmt("%.3f m and turned %.2f deg", d_max, r_max * 180.0 / M_PI) +
-                fmt(" in %.2f s", ns_to_sec(t1 - t_from));
+  note.reason = "the sonar odometry moved " + strprintf("%.3f m and turned %.2f deg", d_max, r_max * 180.0 / M_PI) +
+                strprintf(" in %.2f s", ns_to_sec(t1 - t_from));
   return note;
 }
 
@@ -68,7 +61,7 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
       if (p.first >= buffer.oldest_ns() && p.first <= buffer.newest_ns()) sc.push_back(p);
   if (static_cast<int>(sc.size()) < params_.min_scans ||
       ns_to_sec(sc.back().first - sc.front().first) < 0.9 * params_.window_s) {
-    res.reason = "sonar dynamic: waiting for " + fmt("%.1f s of registered scans", params_.window_s);
+    res.reason = "sonar dynamic: waiting for " + strprintf("%.1f s of registered scans", params_.window_s);
     return res;
   }
   const int K = static_cast<int>(sc.size());
@@ -160,13 +153,6 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
     *rows = 3 * static_cast<int>(all.size());
     *N_out = N;
   };
-  auto tangent = [](const Vec3& n) {
-    Eigen::Matrix<double, 3, 2> B;
-    const Vec3 a = std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
-    B.col(0) = n.cross(a).normalized();
-    B.col(1) = n.cross(B.col(0));
-    return B;
-  };
   Eigen::VectorXd x;
   Eigen::MatrixXd N;
   double chi2 = 0.0;
@@ -180,13 +166,13 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
   const double g_err = std::abs(g_free.norm() - gravity_) / gravity_;
   if (!(g_err <= params_.max_gravity_error)) {
     res.reason = "sonar dynamic: gravity from the alignment " +
-                 fmt("%.2f m/s^2 (%.1f %% off %.2f)", g_free.norm(), 100.0 * g_err, gravity_);
+                 strprintf("%.2f m/s^2 (%.1f %% off %.2f)", g_free.norm(), 100.0 * g_err, gravity_);
     return res;
   }
   Vec3 n = g_free.normalized();
-  Eigen::Matrix<double, 3, 2> Bt = tangent(n);
+  Eigen::Matrix<double, 3, 2> Bt;
   for (int it = 0; it < 4; ++it) {
-    Bt = tangent(n);
+    Bt = filter::gravity_tangent_basis(n);
     solve(true, n, Bt, &x, &N, &chi2, &rows);
     if (!x.allFinite()) {
       res.reason = "sonar dynamic: the gravity refinement failed";
@@ -201,24 +187,20 @@ filter::InitResult SonarDynamicInitializer::try_initialize(const filter::ImuBuff
   const double sig_tilt = std::sqrt(Cov.bottomRightCorner<2, 2>().trace() / 2.0) / gravity_;
   const double sig_bg = std::sqrt(A.inverse().trace() / 3.0 * rot_rss / std::max(1, 3 * (K - 1) - 3));
 
-  const Mat3 R_W0 = Quat::FromTwoVectors(g.normalized(), -Vec3::UnitZ()).toRotationMatrix();
-  res.x.R_WI = R_W0 * R[K - 1];
-  res.x.v_IinW = R_W0 * x.segment<3>(i_last);
-  res.x.p_IinW = R_W0 * p[K - 1];
-  res.x.b_g = b_g;
-  res.x.b_a.setZero();
-  Eigen::Matrix<double, 15, 1> sig;
-  const double s_rp = std::max(sig_tilt, params_.min_sigma_roll_pitch_rad);
-  sig << s_rp, s_rp, 1e-4, Vec3::Constant(1e-4), Vec3::Constant(std::max(sig_v, params_.min_sigma_velocity_mps)),
-      Vec3::Constant(std::max(std::isfinite(sig_bg) ? sig_bg : 0.0, params_.min_sigma_gyro_bias)),
-      Vec3::Constant(params_.sigma_accel_bias);
-  res.P = sig.cwiseProduct(sig).asDiagonal();
+  filter::AlignedState a;
+  a.R_0I = R[K - 1];
+  a.p_IinF0 = p[K - 1];
+  a.v_IinF0 = x.segment<3>(i_last);
+  a.g_F0 = g;
+  a.b_g = b_g;
+  a.sigma_tilt_rad = sig_tilt, a.sigma_velocity_mps = sig_v, a.sigma_gyro_bias = sig_bg;
+  res = filter::init_from_alignment(a, {params_.min_sigma_roll_pitch_rad, params_.min_sigma_velocity_mps,
+                                        params_.min_sigma_gyro_bias, params_.sigma_accel_bias});
   res.t_ns = sc[K - 1].first;
-  res.ok = true;
   res.reason = "dynamic (sonar): sonar-inertial alignment of " +
-               fmt("%.0f scans over %.2f s", K, ns_to_sec(sc[K - 1].first - sc[0].first)) +
-               fmt(" (speed %.2f m/s, unconstrained gravity %.3f m/s^2, chi-square %.2f per dof)", res.x.v_IinW.norm(),
-                   g_free.norm(), chi2_dof);
+               strprintf("%d scans over %.2f s", K, ns_to_sec(sc[K - 1].first - sc[0].first)) +
+               strprintf(" (speed %.2f m/s, unconstrained gravity %.3f m/s^2, chi-square %.2f per dof)",
+                         res.x.v_IinW.norm(), g_free.norm(), chi2_dof);
   return res;
 }
 

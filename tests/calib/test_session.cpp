@@ -2,6 +2,8 @@
 // sonar odometry poses and scans (5 Hz, 23 ms after the camera), landmarks once a second.
 #include <catch2/catch.hpp>
 #include <random>
+#include <tuple>
+#include <utility>
 
 #include "synthetic_scene.h"
 #include "viso/calib/sonar_camera_calibration.h"
@@ -9,33 +11,34 @@
 using namespace viso;
 using namespace viso::calib;
 
-TEST_CASE("start-up calibration: coarse, then refined, then a floored prior", "[calib][session]") {
-  constexpr double kDeg = M_PI / 180.0;
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Feeds the session as the System would, from the camera trajectory T_WC_at (t in s) in the tank
+// corner, until it is done or max_t: camera poses at 20 Hz, sonar odometry poses and (in the
+// refined stage) scans 23 ms after every fourth frame, landmarks (the VIO's last ~15 s of
+// features) once a second. Returns when the stage left Coarse and when it was done (-1: never).
+template <class PoseAt>
+std::pair<double, double> feed_session(SonarCameraCalibration& cal, const PoseAt& T_WC_at, double max_t,
+                                       unsigned seed) {
   const test::TankScene tank = test::tank_corner();
   const Pose X = test::true_T_CSo();
-  // Camera sweeps the tank corner: yaw and pitch (two rotation axes) and travel.
-  auto T_WC_at = [](double t) {
-    const Vec3 eye(1.2 + 0.5 * std::sin(0.21 * t), 1.8 + 0.5 * std::cos(0.17 * t), 1.1 + 0.25 * std::sin(0.33 * t));
-    const Vec3 target(4.0 + 0.8 * std::sin(0.5 * t), 2.8 + 1.0 * std::sin(0.37 * t + 0.5),
-                      0.5 + 0.6 * std::sin(0.61 * t));
-    return test::look_at(eye, target);
-  };
-  std::mt19937 rng(31);
+  std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
   const Pose T_WSo0 = T_WC_at(0.023) * X;
-  SonarCameraCalibration cal;
   std::vector<Vec3> landmarks;
   double t_coarse = -1, t_done = -1;
-  for (int k = 0; k <= 90 * 20 && cal.stage() != Stage::Done; ++k) {
+  for (int k = 0; k <= max_t * 20 && cal.stage() != Stage::Done; ++k) {
     const double t = k / 20.0;
     cal.add_camera_pose(sec_to_ns(t), T_WC_at(t));
-    if (k % 20 == 0) {  // landmarks: the VIO's current map (last ~15 s of features)
+    if (k % 20 == 0) {
       auto add = test::camera_landmarks(tank, T_WC_at(t), 150, 458.0, 752, 480, 8.0, 0.02, rng);
       landmarks.insert(landmarks.end(), add.begin(), add.end());
       if (landmarks.size() > 2250) landmarks.erase(landmarks.begin(), landmarks.begin() + 150);
       cal.set_landmarks(landmarks);
     }
-    if (k % 4 == 0) {  // sonar ping 23 ms after this camera frame, pose from sonar odometry
+    if (k % 4 == 0) {
       const double ts = t + 0.023;
       Vec6 d;
       for (int i = 0; i < 3; ++i) d(i) = 0.003 * n(rng), d(i + 3) = 0.1 * kDeg * n(rng);
@@ -49,6 +52,22 @@ TEST_CASE("start-up calibration: coarse, then refined, then a floored prior", "[
       if (cal.stage() == Stage::Done) t_done = t;
     }
   }
+  return {t_coarse, t_done};
+}
+
+}  // namespace
+
+TEST_CASE("start-up calibration: coarse, then refined, then a floored prior", "[calib][session]") {
+  const Pose X = test::true_T_CSo();
+  // Camera sweeps the tank corner: yaw and pitch (two rotation axes) and travel.
+  auto T_WC_at = [](double t) {
+    const Vec3 eye(1.2 + 0.5 * std::sin(0.21 * t), 1.8 + 0.5 * std::cos(0.17 * t), 1.1 + 0.25 * std::sin(0.33 * t));
+    const Vec3 target(4.0 + 0.8 * std::sin(0.5 * t), 2.8 + 1.0 * std::sin(0.37 * t + 0.5),
+                      0.5 + 0.6 * std::sin(0.61 * t));
+    return test::look_at(eye, target);
+  };
+  SonarCameraCalibration cal;
+  const auto [t_coarse, t_done] = feed_session(cal, T_WC_at, 90.0, 31);
   INFO(cal.status() << " coarse at " << t_coarse << " s, done at " << t_done << " s");
   REQUIRE(cal.coarse_result().ok);
   REQUIRE(cal.stage() == Stage::Done);
@@ -78,8 +97,6 @@ TEST_CASE("start-up calibration: coarse, then refined, then a floored prior", "[
 
 TEST_CASE("start-up calibration never blocks on a mostly-yaw sweep: the translation from the prior",
           "[calib][session]") {
-  constexpr double kDeg = M_PI / 180.0;
-  const test::TankScene tank = test::tank_corner();
   const Pose X = test::true_T_CSo();
   // The camera yaws across the tank corner with little pitch: the hand-eye translation along the
   // yaw axis stays poorly constrained.
@@ -93,34 +110,7 @@ TEST_CASE("start-up calibration never blocks on a mostly-yaw sweep: the translat
     CalibParams params;
     params.session.coarse_translation_wait_s = wait_s;
     SonarCameraCalibration cal(params);
-    std::mt19937 rng(37);
-    std::normal_distribution<double> n(0.0, 1.0);
-    const Pose T_WSo0 = T_WC_at(0.023) * X;
-    std::vector<Vec3> landmarks;
-    *t_coarse = *t_done = -1;
-    for (int k = 0; k <= max_t * 20 && cal.stage() != Stage::Done; ++k) {
-      const double t = k / 20.0;
-      cal.add_camera_pose(sec_to_ns(t), T_WC_at(t));
-      if (k % 20 == 0) {
-        auto add = test::camera_landmarks(tank, T_WC_at(t), 150, 458.0, 752, 480, 8.0, 0.02, rng);
-        landmarks.insert(landmarks.end(), add.begin(), add.end());
-        if (landmarks.size() > 2250) landmarks.erase(landmarks.begin(), landmarks.begin() + 150);
-        cal.set_landmarks(landmarks);
-      }
-      if (k % 4 == 0) {
-        const double ts = t + 0.023;
-        Vec6 d;
-        for (int i = 0; i < 3; ++i) d(i) = 0.003 * n(rng), d(i + 3) = 0.1 * kDeg * n(rng);
-        cal.add_sonar_pose(sec_to_ns(ts), retract_right(T_WSo0.inverse() * T_WC_at(ts) * X, d));
-        if (cal.stage() == Stage::Refined)
-          cal.add_sonar_scan(sec_to_ns(ts), test::sonar_scan(tank, T_WC_at(ts) * X, 128, 32, 0.02, rng));
-      }
-      const Stage before = cal.stage();
-      if (cal.update()) {
-        if (before == Stage::Coarse) *t_coarse = t;
-        if (cal.stage() == Stage::Done) *t_done = t;
-      }
-    }
+    std::tie(*t_coarse, *t_done) = feed_session(cal, T_WC_at, max_t, 37);
     return cal;
   };
   double t_coarse = 0, t_done = 0;

@@ -13,14 +13,16 @@
 
 namespace {
 
-viso::RunResult run_vio(const viso::sim::SimConfig& c, const std::string& name, nlohmann::json* report) {
+// Simulates c, runs `mode` on it (no map, no plots) and reads its report.json.
+viso::RunResult run_start(const viso::sim::SimConfig& c, const std::string& name, const std::string& mode,
+                          nlohmann::json* report) {
   const auto dir = viso_test::process_temp_dir() / name;
   std::filesystem::remove_all(dir);
   viso::sim::simulate_sequence(c, (dir / "seq").string());
   viso::RunOptions o;
   o.sequence = (dir / "seq").string();
   o.out_dir = (dir / "run").string();
-  o.config.run.mode = "vio";
+  o.config.run.mode = mode;
   o.config.run.build_map = false;
   o.write_map = false;
   o.plots = false;
@@ -40,7 +42,7 @@ TEST_CASE("a still start with rotor vibration on the IMU initialises within 1 s 
   c.imu.vibration_gyro_radps = {0.11, 0.02, 0.027};
   c.imu.vibration_hz = 18.0;
   nlohmann::json j;
-  const viso::RunResult r = run_vio(c, "start_rotor", &j);
+  const viso::RunResult r = run_start(c, "start_rotor", "vio", &j);
   INFO(r.init_status);
   CHECK(r.init_status.find("still for 1.00 s") != std::string::npos);
   CHECK(r.init_after_s <= 1.0 + 0.01);
@@ -58,7 +60,7 @@ TEST_CASE("a start moving from the first sample initialises by the alignment and
   c.trajectory.still_s = 0.0;
   c.trajectory.ramp_s = 0.2;
   nlohmann::json j;
-  const viso::RunResult r = run_vio(c, "start_moving", &j);
+  const viso::RunResult r = run_start(c, "start_moving", "vio", &j);
   INFO(r.init_status);
   CHECK(r.init_status.find("dynamic: visual-inertial alignment") != std::string::npos);
   // The 2 s window of tracks, once the static initialiser has seen the motion.
@@ -77,17 +79,8 @@ TEST_CASE("sio: a start moving from the first sample initialises from the sonar 
   c.trajectory.still_s = 0.0;
   c.trajectory.ramp_s = 0.2;
   c.camera.enabled = false;  // SIO: the sonar alone sees the motion
-  const auto dir = viso_test::process_temp_dir() / "start_moving_sio";
-  std::filesystem::remove_all(dir);
-  viso::sim::simulate_sequence(c, (dir / "seq").string());
-  viso::RunOptions o;
-  o.sequence = (dir / "seq").string();
-  o.out_dir = (dir / "run").string();
-  o.config.run.mode = "sio";
-  o.config.run.build_map = false;
-  o.write_map = false;
-  o.plots = false;
-  const viso::RunResult r = viso::run_sequence(o);
+  nlohmann::json j;
+  const viso::RunResult r = run_start(c, "start_moving_sio", "sio", &j);
   INFO(r.init_status);
   // The cruise at constant velocity passes the IMU's still test; the odometry's motion refuses
   // it, and after its 3 s window the sonar-inertial alignment starts the filter.

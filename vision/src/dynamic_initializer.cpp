@@ -10,16 +10,12 @@
 #include <limits>
 #include <map>
 
+#include "viso/core/text.h"
+#include "viso/filter/gravity_alignment.h"
 #include "viso/filter/imu_preintegration.h"
 
 namespace viso::vision {
 namespace {
-
-std::string fmt(const char* f, double a, double b = 0.0, double c = 0.0) {
-  char buf[200];
-  std::snprintf(buf, sizeof(buf), f, a, b, c);
-  return buf;
-}
 
 struct Bearing {
   int frame = 0, cam = 0;
@@ -70,7 +66,7 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
       if (f.t_ns + td_ns >= buffer.oldest_ns() && f.t_ns + td_ns <= buffer.newest_ns()) fr.push_back(&f);
   if (static_cast<int>(fr.size()) < params_.min_frames ||
       ns_to_sec(fr.back()->t_ns - fr.front()->t_ns) < 0.9 * params_.window_s) {
-    res.reason = "dynamic: waiting for " + fmt("%.1f s of tracked stereo frames", params_.window_s);
+    res.reason = "dynamic: waiting for " + strprintf("%.1f s of tracked stereo frames", params_.window_s);
     return res;
   }
   const int K = static_cast<int>(fr.size());
@@ -94,8 +90,8 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   std::sort(feats.begin(), feats.end(), [](const auto* a, const auto* b) { return a->size() > b->size(); });
   if (static_cast<int>(feats.size()) > params_.max_features) feats.resize(params_.max_features);
   if (static_cast<int>(feats.size()) < params_.min_features) {
-    res.reason = "dynamic: " +
-                 fmt("%.0f features tracked over the window (%.0f needed)", double(feats.size()), params_.min_features);
+    res.reason = "dynamic: " + strprintf("%d features tracked over the window (%d needed)",
+                                         static_cast<int>(feats.size()), params_.min_features);
     return res;
   }
 
@@ -226,7 +222,7 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   const double g_err = std::abs(g_free.norm() - gravity_) / gravity_;
   if (!(g_err <= params_.max_gravity_error)) {
     res.reason = "dynamic: gravity from the alignment " +
-                 fmt("%.2f m/s^2 (%.1f %% off %.2f)", g_free.norm(), 100.0 * g_err, gravity_);
+                 strprintf("%.2f m/s^2 (%.1f %% off %.2f)", g_free.norm(), 100.0 * g_err, gravity_);
     return res;
   }
   // |g| fixed, its direction refined.
@@ -234,9 +230,7 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   Solution fixed;
   Eigen::Matrix<double, 3, 2> Bt;
   for (int it = 0; it < 4; ++it) {
-    const Vec3 a = std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
-    Bt.col(0) = n.cross(a).normalized();
-    Bt.col(1) = n.cross(Bt.col(0));
+    Bt = filter::gravity_tangent_basis(n);
     fixed = solve(ch, true, n, Bt);
     if (!fixed.ok) {
       res.reason = "dynamic: the gravity refinement failed";
@@ -269,8 +263,8 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   }
   const double rms_px = nobs > behind ? rig_.fu0 * std::sqrt(sq / (nobs - behind)) : 1e9;
   if (!(rms_px <= params_.max_rms_px) || behind > nobs / 10) {
-    res.reason = "dynamic: the bearings do not fit " +
-                 fmt("(residual RMS %.2f px, %.0f behind the camera)", rms_px, double(behind));
+    res.reason =
+        "dynamic: the bearings do not fit " + strprintf("(residual RMS %.2f px, %d behind the camera)", rms_px, behind);
     return res;
   }
 
@@ -285,24 +279,20 @@ filter::InitResult DynamicInitializer::try_initialize(const filter::ImuBuffer& b
   const double sig_tilt = std::sqrt(Cx.bottomRightCorner<2, 2>().trace() / 2.0) / gravity_;
   const double sig_bg = std::sqrt((JtJ.inverse() * s2).trace() / 3.0);
 
-  const Mat3 R_WI0 = Quat::FromTwoVectors(n, -Vec3::UnitZ()).toRotationMatrix();
-  res.x.R_WI = R_WI0 * ch.R[K - 1];
-  res.x.v_IinW = R_WI0 * v_K;
-  res.x.p_IinW = R_WI0 * p_K;
-  res.x.b_g = b_g;
-  res.x.b_a.setZero();
-  Eigen::Matrix<double, 15, 1> sig;
-  const double s_rp = std::max(sig_tilt, params_.min_sigma_roll_pitch_rad);
-  sig << s_rp, s_rp, 1e-4, Vec3::Constant(1e-4), Vec3::Constant(std::max(sig_v, params_.min_sigma_velocity_mps)),
-      Vec3::Constant(std::max(std::isfinite(sig_bg) ? sig_bg : 0.0, params_.min_sigma_gyro_bias)),
-      Vec3::Constant(params_.sigma_accel_bias);
-  res.P = sig.cwiseProduct(sig).asDiagonal();
+  filter::AlignedState a;
+  a.R_0I = ch.R[K - 1];
+  a.p_IinF0 = p_K;
+  a.v_IinF0 = v_K;
+  a.g_F0 = n;  // the refined direction
+  a.b_g = b_g;
+  a.sigma_tilt_rad = sig_tilt, a.sigma_velocity_mps = sig_v, a.sigma_gyro_bias = sig_bg;
+  res = filter::init_from_alignment(a, {params_.min_sigma_roll_pitch_rad, params_.min_sigma_velocity_mps,
+                                        params_.min_sigma_gyro_bias, params_.sigma_accel_bias});
   res.t_ns = fr[K - 1]->t_ns + td_ns;
-  res.ok = true;
   res.reason = "dynamic: visual-inertial alignment of " +
-               fmt("%.0f features over %.0f frames (%.2f s)", double(feats.size()), K, tK) +
-               fmt(", speed %.2f m/s, unconstrained gravity %.3f m/s^2, bearing residual %.2f px", v_K.norm(),
-                   g_free.norm(), rms_px);
+               strprintf("%d features over %d frames (%.2f s)", static_cast<int>(feats.size()), K, tK) +
+               strprintf(", speed %.2f m/s, unconstrained gravity %.3f m/s^2, bearing residual %.2f px",
+                         res.x.v_IinW.norm(), g_free.norm(), rms_px);
   return res;
 }
 

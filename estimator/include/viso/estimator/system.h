@@ -109,6 +109,9 @@ class System {
   void note_camera_still();
   void try_dynamic_init();
   void try_sonar_dynamic_init(const SonarScan& s);
+  bool static_sees_motion() const;  // the static initialiser's last refusal was motion
+  // Starts the filter from a dynamic initialiser's result when it is ok; keeps its reason.
+  void start_from_alignment(const filter::InitResult& r);
   void on_initialized(TimeNs t_ns);
   void note_sonar_step(TimeNs t_ns, const sonar::SonarUpdateStep& st);  // timings, counts, health
   void start_sonar_from_calibration();

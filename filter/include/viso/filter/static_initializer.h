@@ -19,6 +19,8 @@
 // was found within that time after the first sample, it initialises from the last window anyway
 // (gravity from the mean accel, which is biased by the motion's mean acceleration, b_g = 0, v = 0, and the
 // larger fallback prior sigmas), and says so in the result's reason.
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,6 +55,10 @@ struct LowPassStats {
   double noise_gain = 1.0;
 };
 LowPassStats lowpass_std(const std::vector<const ImuSample*>& window, int box);
+// The box length, in samples, of a low-pass below lowpass_hz at rate_hz (1 when lowpass_hz <= 0).
+inline int lowpass_box(double rate_hz, double lowpass_hz) {
+  return lowpass_hz > 0.0 ? std::max(1, static_cast<int>(std::lround(rate_hz / (2.0 * lowpass_hz)))) : 1;
+}
 
 class StaticInitializer {
  public:
