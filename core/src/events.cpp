@@ -19,6 +19,9 @@ const char* event_kind_name(EventKind kind) {
     case EventKind::CalibrationFailed: return "calibration_failed";
     case EventKind::SensorSilent: return "sensor_silent";
     case EventKind::SensorResumed: return "sensor_resumed";
+    case EventKind::DvlLost: return "dvl_lost";
+    case EventKind::DvlRegained: return "dvl_regained";
+    case EventKind::DvlBeamGated: return "dvl_beam_gated";
   }
   return "unknown";
 }
@@ -33,6 +36,8 @@ const char* sensor_name(Sensor sensor) {
     case Sensor::Sonar: return "sonar0";
     case Sensor::GroundTruth: return "ground_truth";
     case Sensor::Estimator: return "estimator";
+    case Sensor::Depth: return "depth0";
+    case Sensor::Dvl: return "dvl0";
   }
   return "unknown";
 }
@@ -47,6 +52,8 @@ Sensor sensor_of_path(const std::string& path) {
                                     {"cam0", Sensor::Cam0},
                                     {"cam1", Sensor::Cam1},
                                     {"sonar0", Sensor::Sonar},
+                                    {"depth0", Sensor::Depth},
+                                    {"dvl0", Sensor::Dvl},
                                     {"state_groundtruth_estimate0", Sensor::GroundTruth}};
   Sensor found = Sensor::None;
   std::size_t best = std::string::npos;

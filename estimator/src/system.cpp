@@ -14,8 +14,8 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
       sonar_health_(config.health.sonar, config.run.mode != "sio"),
       divergence_(config.health.divergence) {
   const std::string& mode = config_.run.mode;
-  const bool use_camera = mode == "viso" || mode == "vio";
-  const bool use_sonar = mode == "viso" || mode == "sio";
+  const bool use_camera = mode_uses_camera(mode);
+  const bool use_sonar = mode_uses_sonar(mode);
   if (use_camera) {
     if (!rig_.cam0 || !rig_.cam1)
       throw InputError("mode '" + mode + "' needs a stereo camera (cam0 and cam1), which this sequence lacks");
@@ -45,10 +45,17 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
                                                              T_ISo, filter_.imu_noise(), config_.filter.gravity_mps2);
     }
   }
-  if (config_.run.use_depth) {
+  const char* why = mode_uses_depth_dvl(mode) ? "mode dr" : "run.use_depth";
+  if (config_.run.use_depth || mode_uses_depth_dvl(mode)) {
     if (!rig_.depth0 || !rig_.depth0->pressure)
-      throw InputError("run.use_depth: the depth sensor (depth0/sensor.yaml, sensor_type pressure) is missing");
+      throw InputError(std::string(why) + ": the depth sensor (depth0/sensor.yaml, sensor_type pressure) is missing");
     depth_ = std::make_unique<filter::DepthUpdater>(config_.depth, *rig_.depth0, rig_.imu0.T_BS);
+  }
+  if (config_.run.use_dvl || mode_uses_depth_dvl(mode)) {
+    if (!rig_.dvl0 || !rig_.dvl0->dvl)
+      throw InputError(std::string(mode_uses_depth_dvl(mode) ? "mode dr" : "run.use_dvl") +
+                       ": the DVL (dvl0/sensor.yaml, sensor_type dvl) is missing");
+    dvl_ = std::make_unique<filter::DvlUpdater>(config_.dvl, *rig_.dvl0, rig_.imu0.T_BS);
   }
   if (config_.run.build_map && rig_.sonar0)
     mapper_ = std::make_unique<map::Mapper>(config_.map, rig_.cam0 ? rig_.cam0->camera : std::nullopt);
@@ -61,14 +68,52 @@ void System::set_imu_pose_callback(std::function<void(const filter::PoseOutput&)
 }
 
 void System::feed(const Measurement& m) {
-  if (const auto* s = std::get_if<ImuSample>(&m))
+  // A camera frame is taken at its stamp plus the camera's time offset, which may be negative: a
+  // depth or DVL sample stamped just before the frame can come after the frame was taken. Run at
+  // once, its update would carry the state past the frame's time, and the frame could not be
+  // cloned. So those samples wait until a clone-making measurement taken after them, or IMU data
+  // run.nav_hold_s past them, comes; dead reckoning, with no clones, runs them at once.
+  if (const auto* s = std::get_if<ImuSample>(&m)) {
     on_imu(*s);
-  else if (const auto* f = std::get_if<StereoFrame>(&m))
+    flush_nav(s->t_ns - static_cast<TimeNs>(config_.run.nav_hold_s * 1e9));
+  } else if (const auto* f = std::get_if<StereoFrame>(&m)) {
+    const double td_s = visual_ ? visual_->msckf().time_offset_s() : 0.0;
+    flush_nav(f->t_ns + static_cast<TimeNs>(std::llround(td_s * 1e9)));
     on_frame(*f);
-  else if (const auto* c = std::get_if<SonarScan>(&m))
+  } else if (const auto* c = std::get_if<SonarScan>(&m)) {
+    flush_nav(c->t_ns);
     on_scan(*c);
-  else if (const auto* p = std::get_if<PressureSample>(&m))
-    on_pressure(*p);
+  } else if (std::holds_alternative<PressureSample>(m) || std::holds_alternative<DvlSample>(m)) {
+    nav_pending_.push_back(m);
+    if (!visual_ && !sonar_ && !calib_) flush_nav(nav_imu_time(m));
+  }
+}
+
+TimeNs System::nav_imu_time(const Measurement& m) const {
+  if (const auto* d = std::get_if<DvlSample>(&m)) return d->t_ns + (rig_.dvl0 ? rig_.dvl0->time_offset_ns : 0);
+  return timestamp_of(m);
+}
+
+void System::flush_nav(TimeNs t_imu_ns) {
+  while (!nav_pending_.empty() && nav_imu_time(nav_pending_.front()) <= t_imu_ns) {
+    if (const auto* p = std::get_if<PressureSample>(&nav_pending_.front()))
+      on_pressure(*p);
+    else if (const auto* d = std::get_if<DvlSample>(&nav_pending_.front()))
+      on_dvl(*d);
+    nav_pending_.pop_front();
+  }
+}
+
+void System::on_dvl(const DvlSample& d) {
+  ++counts_.dvl;
+  if (!dvl_) return;
+  const filter::UpdateResult r = dvl_->process(filter_, d);
+  if (r.applied) ++counts_.dvl_updates;
+  if (r.chi2_limit > 0 && !r.applied) ++counts_.dvl_gated;
+  for (const Event& e : dvl_->take_events()) emit(e);
+  // Dead reckoning has no camera or sonar update to record its poses at: they come at the pings.
+  if (mode_uses_depth_dvl(config_.run.mode) && filter_.initialized() && filter_.propagate_to(d.t_ns))
+    record_pose(d.t_ns);
 }
 
 void System::on_pressure(const PressureSample& p) {
@@ -93,6 +138,7 @@ void System::on_initialized(TimeNs t_ns) {
   counts_.init_t_ns = t_ns;
   if (visual_) visual_->attach(filter_);
   if (sonar_) sonar_->attach(filter_);
+  if (dvl_) dvl_->attach(filter_);
   dynamic_init_.reset();
   sonar_dynamic_init_.reset();
   if (filter_.init_status().rfind("fallback", 0) == 0) {

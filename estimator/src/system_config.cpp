@@ -4,7 +4,7 @@
 
 namespace viso {
 
-bool is_known_mode(const std::string& mode) { return mode == "viso" || mode == "vio" || mode == "sio"; }
+bool is_known_mode(const std::string& mode) { return mode == "viso" || mode == "vio" || mode == "sio" || mode == "dr"; }
 
 SystemConfig load_system_config(const std::string& path) {
   SystemConfig c;
@@ -12,7 +12,7 @@ SystemConfig load_system_config(const std::string& path) {
   const std::string& m = c.run.mode;
   if (!is_known_mode(m))
     throw InputError((path.empty() ? std::string("config") : path) +
-                     ": key 'run.mode': expected viso, vio or sio, got '" + m + "'");
+                     ": key 'run.mode': expected viso, vio, sio or dr, got '" + m + "'");
   return c;
 }
 

@@ -232,6 +232,72 @@ std::vector<PressureSample> read_depth_csv(const std::string& path, const EventF
   return out;
 }
 
+// dvl0/data.csv: `timestamp, vx, vy, vz, fom, altitude, valid, (v_i, distance_i, valid_i) x 4`. A
+// row that is not 19 finite numbers, has a flag other than 0 or 1, a negative fom, altitude or
+// distance, a speed no vehicle has, a valid ping with fewer than 3 valid beams, or that does not
+// advance in time is skipped and named.
+std::vector<DvlSample> read_dvl_csv(const std::string& path, const EventFn& warn, SensorCounts* counts) {
+  constexpr double kMaxSpeedMps = 20.0;
+  LineReader reader(path);
+  std::vector<DvlSample> out;
+  std::string line;
+  TimeNs last_t = std::numeric_limits<TimeNs>::min();
+  while (reader.next(&line)) {
+    ++counts->rows;
+    const auto f = split_fields(line, ",");
+    std::string why;
+    DvlSample d;
+    std::array<double, 18> x{};
+    long long t = 0;
+    if (f.size() != 19) {
+      why = "expected 19 columns, found " + std::to_string(f.size());
+    } else {
+      bool ok = parse_int64(f[0], &t);
+      for (std::size_t i = 0; i < x.size() && ok; ++i) ok = parse_double(f[i + 1], &x[i]);
+      if (!ok) why = "non-numeric, NaN or Inf value";
+    }
+    auto flag = [](double v) { return v == 0.0 || v == 1.0; };
+    if (why.empty()) {
+      d.t_ns = t;
+      d.v_D_mps = Vec3(x[0], x[1], x[2]);
+      d.fom_mps = x[3];
+      d.altitude_m = x[4];
+      d.valid = x[5] == 1.0;
+      d.has_beams = true;
+      int valid_beams = 0;
+      bool flags = flag(x[5]), negative = x[3] < 0.0 || x[4]<0.0, fast = d.v_D_mps.norm()> kMaxSpeedMps;
+      for (int i = 0; i < 4; ++i) {
+        DvlBeam& b = d.beams[static_cast<std::size_t>(i)];
+        b.velocity_mps = x[6 + 3 * i];
+        b.distance_m = x[7 + 3 * i];
+        flags = flags && flag(x[8 + 3 * i]);
+        b.valid = x[8 + 3 * i] == 1.0;
+        valid_beams += b.valid ? 1 : 0;
+        negative = negative || b.distance_m < 0.0;
+        fast = fast || std::abs(b.velocity_mps) > kMaxSpeedMps;
+      }
+      if (!flags)
+        why = "a validity flag is not 0 or 1";
+      else if (negative)
+        why = "a negative figure of merit, altitude or beam distance";
+      else if (fast)
+        why = "a velocity over " + std::to_string(static_cast<int>(kMaxSpeedMps)) + " m/s";
+      else if (d.valid && valid_beams < 3)
+        why = "marked valid with " + std::to_string(valid_beams) + " valid beams (at least 3 make a velocity)";
+      else if (t <= last_t)
+        why = "timestamp " + f[0] + (t == last_t ? " repeats" : " goes backwards");
+    }
+    if (!why.empty()) {
+      emit(warn, EventKind::DataSkipped, reader.where() + why + "; DVL row skipped");
+      ++counts->skipped;
+      continue;
+    }
+    last_t = t;
+    out.push_back(d);
+  }
+  return out;
+}
+
 }  // namespace
 
 DatasetReader::DatasetReader(const std::string& seq_dir, DatasetReaderOptions options, EventFn on_event)
@@ -326,6 +392,13 @@ DatasetReader::DatasetReader(const std::string& seq_dir, DatasetReaderOptions op
     const fs::path csv = mav / "depth0" / "data.csv";
     if (!fs::exists(csv)) throw InputError(csv.string() + ": missing");
     depth_ = read_depth_csv(csv.string(), on_event_, &counts_["depth0"]);
+  }
+  rig_.dvl0 = load_sensor("dvl0", opt_.use_dvl);
+  if (rig_.dvl0 && !rig_.dvl0->dvl) throw InputError("dvl0/sensor.yaml: not a DVL (sensor_type: dvl)");
+  if (rig_.dvl0 && opt_.use_dvl) {
+    const fs::path csv = mav / "dvl0" / "data.csv";
+    if (!fs::exists(csv)) throw InputError(csv.string() + ": missing");
+    dvl_ = read_dvl_csv(csv.string(), on_event_, &counts_["dvl0"]);
   }
   const fs::path gt = mav / "state_groundtruth_estimate0" / "data.csv";
   if (fs::exists(gt)) {
@@ -565,7 +638,13 @@ bool DatasetReader::next(Measurement* m) {
     const TimeNs t_cam = (opt_.use_cameras && cam_i_ < cam0_rows_.size()) ? cam0_rows_[cam_i_].t_ns : kEnd;
     const TimeNs t_son = (opt_.use_sonar && sonar_i_ < sonar_rows_.size()) ? sonar_rows_[sonar_i_].t_ns : kEnd;
     const TimeNs t_dep = depth_i_ < depth_.size() ? depth_[depth_i_].t_ns : kEnd;
-    if (t_imu == kEnd && t_cam == kEnd && t_son == kEnd && t_dep == kEnd) return false;
+    const TimeNs t_dvl = dvl_i_ < dvl_.size() ? dvl_[dvl_i_].t_ns : kEnd;
+    if (t_imu == kEnd && t_cam == kEnd && t_son == kEnd && t_dep == kEnd && t_dvl == kEnd) return false;
+    if (t_dvl < t_imu && t_dvl < t_cam && t_dvl < t_son && t_dvl < t_dep) {
+      *m = dvl_[dvl_i_++];
+      ++counts_["dvl0"].emitted;
+      return true;
+    }
     if (t_dep < t_imu && t_dep < t_cam && t_dep < t_son) {
       *m = depth_[depth_i_++];
       ++counts_["depth0"].emitted;
@@ -595,7 +674,7 @@ bool DatasetReader::next(Measurement* m) {
 
 // ---------------------------------------------------------------------------------------------
 struct DatasetWriter::Files {
-  std::ofstream imu, cam0, cam1, sonar, depth;
+  std::ofstream imu, cam0, cam1, sonar, depth, dvl;
   std::vector<GroundTruthState> gt;
   bool closed = false;
 };
@@ -665,6 +744,21 @@ void DatasetWriter::add_sonar(const SonarScan& scan) {
   f_->sonar << scan.t_ns << ',' << name << '\n';
 }
 
+void DatasetWriter::add_dvl(const DvlSample& s) {
+  if (!f_->dvl.is_open()) {
+    open_csv(f_->dvl, fs::path(dir_) / "mav0" / "dvl0" / "data.csv",
+             "#timestamp [ns],vx [m s^-1],vy [m s^-1],vz [m s^-1],fom [m s^-1],altitude [m],valid,"
+             "v_0 [m s^-1],distance_0 [m],valid_0,v_1 [m s^-1],distance_1 [m],valid_1,"
+             "v_2 [m s^-1],distance_2 [m],valid_2,v_3 [m s^-1],distance_3 [m],valid_3",
+             false);
+    f_->dvl << std::setprecision(9);
+  }
+  f_->dvl << s.t_ns << ',' << s.v_D_mps.x() << ',' << s.v_D_mps.y() << ',' << s.v_D_mps.z() << ',' << s.fom_mps << ','
+          << s.altitude_m << ',' << (s.valid ? 1 : 0);
+  for (const DvlBeam& b : s.beams) f_->dvl << ',' << b.velocity_mps << ',' << b.distance_m << ',' << (b.valid ? 1 : 0);
+  f_->dvl << '\n';
+}
+
 void DatasetWriter::add_pressure(const PressureSample& s) {
   if (!f_->depth.is_open()) {
     open_csv(f_->depth, fs::path(dir_) / "mav0" / "depth0" / "data.csv",
@@ -684,6 +778,7 @@ void DatasetWriter::close() {
   f_->cam1.close();
   f_->sonar.close();
   f_->depth.close();
+  f_->dvl.close();
   write_groundtruth_csv((fs::path(dir_) / "mav0" / "state_groundtruth_estimate0" / "data.csv").string(), f_->gt);
 }
 

@@ -107,6 +107,8 @@ SensorInfo read_sensor_yaml(const std::string& path, const std::string& name) {
       s.sensor_type = "sonar3d";
     else if (name.rfind("depth", 0) == 0)
       s.sensor_type = "pressure";
+    else if (name.rfind("dvl", 0) == 0)
+      s.sensor_type = "dvl";
   }
   s.T_BS = read_matrix4(require(root, "T_BS", c), "T_BS", c);
   if (root["rate_hz"]) s.rate_hz = as_double(root["rate_hz"], "rate_hz", c);
@@ -192,6 +194,24 @@ SensorInfo read_sensor_yaml(const std::string& path, const std::string& name) {
     if (!(q.gravity_m_s2 >= 9.7 && q.gravity_m_s2 <= 9.9))
       throw InputError(c.err("gravity_m_s2", "expected 9.7-9.9 m/s^2"));
     s.pressure = q;
+  } else if (s.sensor_type == "dvl") {
+    DvlSensorParams q;
+    auto opt = [&](const char* k, double* v) {
+      if (root[k]) *v = as_double(root[k], k, c);
+    };
+    opt("beam_angle_deg", &q.beam_angle_deg);
+    q.beam_sigma_m_s = as_double(require(root, "beam_sigma_m_s", c), "beam_sigma_m_s", c);
+    opt("scale_error", &q.scale_error);
+    opt("range_min_m", &q.range_min_m);
+    opt("range_max_m", &q.range_max_m);
+    if (!(q.beam_angle_deg > 0.0 && q.beam_angle_deg < 60.0))
+      throw InputError(c.err("beam_angle_deg", "expected 0-60 degrees from the instrument's axis (22.5 for an A50)"));
+    if (!(q.beam_sigma_m_s > 0.0 && q.beam_sigma_m_s < 10.0))
+      throw InputError(c.err("beam_sigma_m_s", "expected a positive sigma under 10 m/s"));
+    if (!(std::abs(q.scale_error) < 0.5)) throw InputError(c.err("scale_error", "expected a factor error under 0.5"));
+    if (!(q.range_min_m >= 0.0 && q.range_max_m > q.range_min_m))
+      throw InputError(c.err("range_max_m", "expected 0 <= range_min_m < range_max_m"));
+    s.dvl = q;
   }
   return s;
 }
@@ -248,6 +268,13 @@ void write_sensor_yaml(const std::string& path, const SensorInfo& s) {
     o << "surface_pressure_pa: " << s.pressure->surface_pressure_pa << "\n";
     o << "gravity_m_s2: " << s.pressure->gravity_m_s2 << "\n";
   }
+  if (s.dvl) {
+    o << "beam_angle_deg: " << s.dvl->beam_angle_deg << "\n";
+    o << "beam_sigma_m_s: " << s.dvl->beam_sigma_m_s << "\n";
+    o << "scale_error: " << s.dvl->scale_error << "\n";
+    o << "range_min_m: " << s.dvl->range_min_m << "\n";
+    o << "range_max_m: " << s.dvl->range_max_m << "\n";
+  }
   if (!o) throw InputError(path + ": write failed");
 }
 
@@ -259,7 +286,7 @@ RigCalibration read_rig_dir(const std::string& dir) {
     throw InputError(dir + ": no imu0/sensor.yaml (a rig folder is laid out as a sequence's mav0)");
   RigCalibration rig;
   rig.imu0 = read_sensor_yaml((base / "imu0" / "sensor.yaml").string(), "imu0");
-  for (const char* name : {"cam0", "cam1", "sonar0", "depth0"}) {
+  for (const char* name : {"cam0", "cam1", "sonar0", "depth0", "dvl0"}) {
     const fs::path y = base / name / "sensor.yaml";
     if (!fs::exists(y)) continue;
     SensorInfo info = read_sensor_yaml(y.string(), name);
@@ -267,6 +294,7 @@ RigCalibration read_rig_dir(const std::string& dir) {
     if (std::string(name) == "cam1") rig.cam1 = info;
     if (std::string(name) == "sonar0") rig.sonar0 = info;
     if (std::string(name) == "depth0") rig.depth0 = info;
+    if (std::string(name) == "dvl0") rig.dvl0 = info;
   }
   return rig;
 }

@@ -59,8 +59,9 @@ class Node {
         rig_(read_rig(p)),
         pairer_(static_cast<TimeNs>(std::llround(p.max_pair_offset_s * 1e9))) {
     if (!p_.mode.empty()) config_.run.mode = p_.mode;
-    if (!is_known_mode(config_.run.mode))
+    if (!is_known_mode(config_.run.mode) || mode_uses_depth_dvl(config_.run.mode))
       throw InputError("viso_ros: ~mode must be viso, vio or sio, got '" + config_.run.mode + "'");
+    if (config_.run.use_dvl) throw InputError("viso_ros: run.use_dvl: the node subscribes no DVL yet");
     uses_camera_ = config_.run.mode != "sio";
     uses_sonar_ = config_.run.mode != "vio";
     if (uses_camera_ && (!rig_.cam0 || !rig_.cam1))

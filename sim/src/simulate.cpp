@@ -11,6 +11,7 @@
 #include "viso/io/dataset.h"
 #include "viso/io/sensor_yaml.h"
 #include "viso/sim/camera_sim.h"
+#include "viso/sim/dvl_sim.h"
 #include "viso/sim/imu_sim.h"
 #include "viso/sim/noise_table.h"
 #include "viso/sim/pressure_sim.h"
@@ -51,6 +52,12 @@ void validate(const SimConfig& c) {
   need(c.imu.rate_hz > 0 && c.camera.rate_hz > 0 && c.sonar.rate_hz > 0 && c.depth.rate_hz > 0,
        "sensor rates must be positive");
   need(c.depth.position_m.size() == 3, "depth.position_m must hold 3 numbers");
+  need(c.dvl.position_m.size() == 3 && c.dvl.mount_rpy_deg.size() == 3 && c.dvl.misalignment_deg.size() == 3,
+       "dvl.position_m, dvl.mount_rpy_deg and dvl.misalignment_deg must hold 3 numbers");
+  need(c.dvl.rate_hz > 0 && c.dvl.rate_min_hz > 0 && c.dvl.rate_min_hz <= c.dvl.rate_hz,
+       "dvl: rates must be positive with rate_min_hz <= rate_hz");
+  need(c.dvl.beam_angle_deg > 0 && c.dvl.beam_angle_deg < 60 && c.dvl.beam_sigma_m_s > 0,
+       "dvl: beam_angle_deg in (0, 60) and beam_sigma_m_s > 0");
   need(c.camera.width > 0 && c.camera.height > 0 && c.camera.fu > 0 && c.camera.fv > 0, "camera: bad intrinsics");
   need(c.water.blackout_s.size() % 2 == 0, "water.blackout_s: needs pairs [t0, t1]");
   need(c.world.mesh_spacing_m > 0.005, "world.mesh_spacing_m must be > 0.005");
@@ -77,6 +84,11 @@ std::string truth_yaml(const SimConfig& c) {
       << matrix4_yaml(depth_sensor_info(c.depth).T_BS.matrix(), 4) << "  noise_pa: " << c.depth.noise_pa
       << "\n  resolution_pa: " << c.depth.resolution_pa << "\n  fluid_density_kg_m3: " << rho << "\n";
   }
+  if (c.dvl.enabled) {
+    o << "dvl0:\n  T_BS:\n"
+      << matrix4_yaml(dvl_T_BD(c.dvl, true).matrix(), 4) << "  beam_sigma_m_s: " << c.dvl.beam_sigma_m_s
+      << "\n  scale_error: " << c.dvl.scale_error << "\n";
+  }
   o << "imu0:\n";
   o << "  rate_hz: " << c.imu.rate_hz << "\n";
   o << "  gyroscope_noise_density: " << c.imu.gyro_noise_density << "\n";
@@ -93,7 +105,6 @@ std::string truth_yaml(const SimConfig& c) {
   o << "  beam_spread_deg: " << s.beam_spread_deg << "\n  grazing_cutoff_deg: " << s.grazing_cutoff_deg << "\n";
   o << "  dropout: " << s.dropout << "\n  spurious: " << s.spurious << "\n";
   o << "world: " << c.world.kind << "\n";
-  o << "water_surface_z_m: " << (c.world.kind == "tank" ? c.world.tank_depth_m : c.world.lake_depth_m) << "\n";
   o << "blackout_s: " << vec_yaml(c.water.blackout_s) << "\n";
   return o.str();
 }
@@ -117,6 +128,7 @@ SimSummary simulate_sequence(const SimConfig& c, const std::string& out_dir, con
   if (sensors.cam1) w.write_sensor(*sensors.cam1);
   if (sensors.sonar0) w.write_sensor(*sensors.sonar0);
   if (c.depth.enabled) w.write_sensor(depth_sensor_info(c.depth));
+  if (c.dvl.enabled) w.write_sensor(dvl_sensor_info(c.dvl));
 
   const std::filesystem::path wdir = std::filesystem::path(out_dir) / "world";
   std::filesystem::create_directories(wdir);
@@ -203,6 +215,10 @@ SimSummary simulate_sequence(const SimConfig& c, const std::string& out_dir, con
     for (const PressureSample& s : simulate_pressure(traj, c.depth, water_surface_z_m(c.world), c.duration_s,
                                                      c.start_time_ns, splitmix64(seed * 0x9e3779b9ULL + 17)))
       w.add_pressure(s);
+  if (c.dvl.enabled)
+    for (const DvlSample& s :
+         simulate_dvl(traj, world, c.dvl, c.duration_s, c.start_time_ns, splitmix64(seed * 0x9e3779b9ULL + 29)))
+      w.add_dvl(s);
   w.close();
   sum.seconds_total = since(t_start);
   report(1.0, "done");

@@ -33,6 +33,8 @@ const std::string& short_sequence() {
     viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
     c.duration_s = 12.0;
     c.seed = 11;
+    c.depth.enabled = false;  // a sequence without the navigation sensors
+    c.dvl.enabled = false;
     viso::sim::simulate_sequence(c, d.string());
     return d.string();
   }();
@@ -192,8 +194,59 @@ TEST_CASE("a config with an unknown key or a bad mode is refused by name", "[con
   o.sequence = (viso_test::process_temp_dir() / "no_such_sequence").string();
   o.out_dir = (viso_test::process_temp_dir() / "bad_mode_out").string();
   o.config.run.mode = "vio,sio";
-  CHECK_THROWS_WITH(viso::run_sequence(o), Catch::Contains("mode must be viso, vio or sio, got 'vio,sio'"));
+  CHECK_THROWS_WITH(viso::run_sequence(o), Catch::Contains("mode must be viso, vio, sio or dr, got 'vio,sio'"));
   CHECK_FALSE(fs::exists(o.out_dir));
+}
+
+TEST_CASE("SIO with the depth sensor and the DVL on a narrow sonar, and dead reckoning",
+          "[pipeline][dvl][integration]") {
+  // A 60 x 20 deg sonar sees one wall and the floor at a time: SIO alone drifts along them like an
+  // IMU (docs/measurements.md). The DVL's velocity and the depth hold it.
+  const fs::path seq = process_dir() / "seq_dvl";
+  viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+  c.duration_s = 25.0;
+  c.seed = 3;
+  c.camera.enabled = false;
+  c.sonar.fov_horizontal_deg = 60.0;
+  c.sonar.fov_vertical_deg = 20.0;
+  viso::sim::simulate_sequence(c, seq.string());
+  auto run = [&](const std::string& mode, bool nav, const std::string& name) {
+    viso::RunOptions o;
+    o.sequence = seq.string();
+    o.out_dir = (process_dir() / name).string();
+    o.config.run.mode = mode;
+    o.config.run.build_map = false;
+    o.config.run.use_depth = o.config.run.use_dvl = nav;
+    o.plots = false;
+    viso::RunResult r = viso::run_sequence(o);  // before the report is read
+    return std::make_pair(std::move(r), nlohmann::json::parse(std::ifstream(o.out_dir + "/report.json")));
+  };
+  const auto [sio, j_sio] = run("sio", false, "sio_narrow");
+  const auto [nav, j_nav] = run("sio", true, "sio_narrow_nav");
+  const auto [dr, j_dr] = run("dr", false, "dr_narrow");
+  REQUIRE(sio.accuracy);
+  REQUIRE(nav.accuracy);
+  REQUIRE(dr.accuracy);
+  const double path = nav.path_length_m;
+  INFO("path " << path << " m; SIO " << sio.trans_rmse_se3_m << " m, with depth and DVL " << nav.trans_rmse_se3_m
+               << " m, DR " << dr.accuracy->ate.trans.rmse << " m; DVL updates " << j_nav["counts"]["dvl_updates"]
+               << " of " << j_nav["counts"]["dvl_pings"] << ", DR poses " << dr.poses);
+  CHECK(j_nav["counts"]["dvl_updates"].get<long long>() > 250);  // 13-14 Hz after the start
+  CHECK(j_nav["counts"]["dvl_gated"].get<long long>() < 5);
+  CHECK(j_nav["counts"]["depth_updates"].get<long long>() > 900);
+  CHECK(nav.trans_rmse_se3_m < 0.004 * path);
+  CHECK(nav.trans_rmse_se3_m < sio.trans_rmse_se3_m);
+  // Dead reckoning: one pose per ping, drifting with the heading (no compass), under 1 % here.
+  CHECK(dr.poses > 250);
+  CHECK(dr.accuracy->ate.trans.rmse < 0.01 * path);
+  CHECK(j_dr["counts"]["sonar_updates"].get<long long>() == 0);
+  CHECK(j_dr["counts"]["visual_updates"].get<long long>() == 0);
+  // DR needs both sensors: a sequence without them is refused, naming what is missing.
+  viso::RunOptions o;
+  o.sequence = short_sequence();
+  o.out_dir = (process_dir() / "dr_refused").string();
+  o.config.run.mode = "dr";
+  CHECK_THROWS_WITH(viso::run_sequence(o), Catch::Contains("mode dr") && Catch::Contains("depth0/sensor.yaml"));
 }
 
 TEST_CASE("VIO with the depth sensor: viso run --sensors depth reads depth0 and is at least as good",

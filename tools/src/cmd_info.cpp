@@ -58,6 +58,7 @@ int run_info(const std::string& seq) {
   DatasetReaderOptions opt = sequence_reader_options();
   opt.load_images = false;
   opt.use_depth = true;
+  opt.use_dvl = true;
   DatasetReader reader(seq, opt, [&](const Event& e) { warnings.push_back(describe(e)); });
   std::map<std::string, Series> series;
   const auto& rig = reader.rig();
@@ -65,7 +66,10 @@ int run_info(const std::string& seq) {
   if (rig.cam0) series["cam0"] = {{}, rig.cam0->rate_hz, "stereo"};
   if (rig.sonar0) series["sonar0"] = {{}, rig.sonar0->rate_hz, rig.sonar0->sensor_type};
   if (rig.depth0) series["depth0"] = {{}, rig.depth0->rate_hz, rig.depth0->sensor_type};
+  if (rig.dvl0) series["dvl0"] = {{}, rig.dvl0->rate_hz, rig.dvl0->sensor_type};
   double p_min = 0, p_max = 0;
+  long long dvl_valid = 0;
+  double alt_min = 0, alt_max = 0, speed_max = 0;
   Measurement m;
   while (reader.next(&m)) {
     if (std::holds_alternative<ImuSample>(m)) {
@@ -78,6 +82,14 @@ int run_info(const std::string& seq) {
       p_min = series["depth0"].t.empty() ? p->pressure_pa : std::min(p_min, p->pressure_pa);
       p_max = series["depth0"].t.empty() ? p->pressure_pa : std::max(p_max, p->pressure_pa);
       series["depth0"].t.push_back(p->t_ns);
+    } else if (const auto* d = std::get_if<DvlSample>(&m)) {
+      if (d->valid) {
+        alt_min = dvl_valid == 0 ? d->altitude_m : std::min(alt_min, d->altitude_m);
+        alt_max = dvl_valid == 0 ? d->altitude_m : std::max(alt_max, d->altitude_m);
+        speed_max = std::max(speed_max, d->v_D_mps.norm());
+        ++dvl_valid;
+      }
+      series["dvl0"].t.push_back(d->t_ns);
     }
   }
   std::printf("sequence %s\n", seq.c_str());
@@ -106,6 +118,12 @@ int run_info(const std::string& seq) {
     };
     std::printf("depth:   %.1f .. %.1f Pa absolute = %.3f .. %.3f m below the surface (%.0f kg/m^3, surface %.0f Pa)\n",
                 p_min, p_max, depth_m(p_min), depth_m(p_max), q.fluid_density_kg_m3, q.surface_pressure_pa);
+  }
+  if (rig.dvl0 && !series["dvl0"].t.empty()) {
+    const auto n = static_cast<double>(series["dvl0"].t.size());
+    std::printf(
+        "dvl:     %lld of %.0f pings with bottom lock (%.1f %%), altitude %.2f .. %.2f m, speed up to %.2f m/s\n",
+        dvl_valid, n, 100.0 * static_cast<double>(dvl_valid) / n, alt_min, alt_max, speed_max);
   }
   const auto& gt = reader.ground_truth();
   if (gt.empty()) {

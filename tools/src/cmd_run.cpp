@@ -54,11 +54,13 @@ void register_run(CLI::App& app, ExitCode& rc) {
   auto* cmd = app.add_subcommand(
       "run", "Run the estimator on a sequence folder and write trajectory, calibration, map, report");
   cmd->add_option("SEQ", a->seq, "sequence folder (EuRoC layout, optionally with sonar0)")->required();
-  cmd->add_option("--mode", a->mode, "viso (camera+IMU+sonar), vio (camera+IMU), sio (sonar+IMU); default from config")
-      ->check(CLI::IsMember({"viso", "vio", "sio"}));
-  cmd->add_option("--sensors", a->sensors, "navigation sensors added to the mode: depth (depth0)")
+  cmd->add_option("--mode", a->mode,
+                  "viso (camera+IMU+sonar), vio (camera+IMU), sio (sonar+IMU), dr (dead reckoning: IMU+depth+DVL); "
+                  "default from config")
+      ->check(CLI::IsMember({"viso", "vio", "sio", "dr"}));
+  cmd->add_option("--sensors", a->sensors, "navigation sensors added to the mode: depth (depth0), dvl (dvl0)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"depth"}));
+      ->check(CLI::IsMember({"depth", "dvl"}));
   cmd->add_option("--out", a->out, "output folder")->capture_default_str();
   add_config_options(cmd, &a->config);
   cmd->add_flag("--no-plots", a->no_plots, "do not draw the PNG plots");
@@ -73,7 +75,10 @@ void register_run(CLI::App& app, ExitCode& rc) {
       o.config = load_config(a->config);
       if (!a->mode.empty()) o.config.run.mode = a->mode;
       for (const std::string& s : a->sensors)
-        if (s == "depth") o.config.run.use_depth = true;
+        if (s == "depth")
+          o.config.run.use_depth = true;
+        else if (s == "dvl")
+          o.config.run.use_dvl = true;
       if (a->no_map) o.config.run.build_map = false;
       if (a->realtime) o.config.run.realtime = true;
       o.plots = !a->no_plots;

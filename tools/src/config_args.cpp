@@ -16,7 +16,7 @@ SystemConfig load_config(const ConfigArgs& args) {
   SystemConfig c = load_system_config(args.file);
   for (const std::string& s : args.sets) config::apply_override(s, c);
   if (!args.sets.empty() && !is_known_mode(c.run.mode))
-    throw InputError("--set: key 'run.mode': expected viso, vio or sio, got '" + c.run.mode + "'");
+    throw InputError("--set: key 'run.mode': expected viso, vio, sio or dr, got '" + c.run.mode + "'");
   return c;
 }
 

@@ -64,6 +64,21 @@ std::string describe(const Event& e) {
     case EventKind::SensorResumed:
       std::snprintf(buf, sizeof(buf), "t = %.3f s: %s delivers again after %.1f s", t, sensor_name(e.sensor), v[0]);
       return buf;
+    case EventKind::DvlLost:
+      std::snprintf(buf, sizeof(buf),
+                    "t = %.3f s: DVL bottom lock lost (no valid ping for %.1f s: too high, too close or over a "
+                    "steep bottom); the velocity follows the other sensors",
+                    t, v[0]);
+      return buf;
+    case EventKind::DvlRegained:
+      std::snprintf(buf, sizeof(buf), "t = %.3f s: DVL bottom lock regained after %.1f s", t, v[0]);
+      return buf;
+    case EventKind::DvlBeamGated:
+      std::snprintf(buf, sizeof(buf),
+                    "t = %.3f s: DVL beam %.0f refused by the gate in %.0f pings in a row (a fish, the wall, a "
+                    "blocked or failing transducer)",
+                    t, v[0], v[1]);
+      return buf;
   }
   return std::string(event_kind_name(e.kind)) + ": " + e.detail;
 }

@@ -86,7 +86,9 @@ void write_report(const LiveOptions& opt, const LiveResult& r, const std::string
 LiveResult run_live(const LiveOptions& opt, const std::function<void(double, const std::string&)>& progress) {
   LiveResult r;
   r.mode = opt.config.run.mode;
-  if (!is_known_mode(r.mode)) throw InputError("live: mode must be viso, vio or sio, got '" + r.mode + "'");
+  if (!is_known_mode(r.mode) || mode_uses_depth_dvl(r.mode))
+    throw InputError("live: mode must be viso, vio or sio, got '" + r.mode + "'");
+  if (opt.config.run.use_dvl) throw InputError("live: run.use_dvl: viso live has no DVL source yet");
   const bool uses_camera = r.mode != "sio", uses_sonar = r.mode != "vio";
   const bool replaying = !opt.replay.empty();
   if (!replaying) {

@@ -69,13 +69,23 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
                  {"sonar_bias_stretches", c.sonar_bias_stretches},
                  {"depth_samples", c.depth},
                  {"depth_updates", c.depth_updates},
-                 {"depth_gated", c.depth_gated}};
+                 {"depth_gated", c.depth_gated},
+                 {"dvl_pings", c.dvl},
+                 {"dvl_updates", c.dvl_updates},
+                 {"dvl_gated", c.dvl_gated}};
   if (const auto* d = sys.depth()) {
     // The depth model's check: normalised innovations near mean 0 and mean square 1 when the
     // density, the surface pressure and the lever arm are right.
     j["depth"] = {{"surface_z_m", d->surface_z_m()},         {"sigma_m", d->sigma_m()},
                   {"innovation_mean", d->innovation_mean()}, {"innovation_nis_mean", d->innovation_nis_mean()},
                   {"innovations", d->innovations()},         {"skipped_late", d->skipped_late()}};
+  }
+  if (const auto* d = sys.dvl()) {
+    // The DVL's calibration as estimated: its rotation from sensor.yaml's and its scale error.
+    const Pose T_ID = d->T_ID();
+    j["dvl"] = {{"scale_error", d->scale()},           {"T_ID_position_m", {T_ID.p.x(), T_ID.p.y(), T_ID.p.z()}},
+                {"pings_invalid", d->pings_invalid()}, {"beams_used", d->beams_used()},
+                {"beams_gated", d->beams_gated()},     {"skipped_late", d->skipped_late()}};
   }
   if (r.accuracy) {
     j["accuracy"] = eval::to_json(*r.accuracy);
@@ -152,7 +162,7 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
 RunResult run_sequence(const RunOptions& opt, const std::function<void(double, const std::string&)>& progress) {
   RunResult r;
   r.mode = opt.config.run.mode;
-  if (!is_known_mode(r.mode)) throw InputError("run: mode must be viso, vio or sio, got '" + r.mode + "'");
+  if (!is_known_mode(r.mode)) throw InputError("run: mode must be viso, vio, sio or dr, got '" + r.mode + "'");
   fs::create_directories(opt.out_dir);
   // Estimator and reader events, kept as text up to a few of each kind and counted; the run's
   // own notes (no initialisation, plots or evaluation skipped) after them.
@@ -161,7 +171,7 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   auto on_event = [&events](const Event& e) { events.add(e); };
 
   DatasetReaderOptions ro = sequence_reader_options();
-  ro.use_cameras = r.mode != "sio" || opt.config.run.build_map;
+  ro.use_cameras = mode_uses_camera(r.mode) || opt.config.run.build_map;
   ro.decode_ahead_frames = std::max(opt.config.run.decode_ahead_frames, 0);
   ro.decode_threads = std::max(opt.config.run.decode_threads, 1);
   // Colour is used only to colour the map and the calibration's overlay; otherwise the images
@@ -169,8 +179,9 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   ro.grey_images = !opt.config.run.build_map && opt.config.calib.sonar_extrinsic_known;
   // Colour kept for the map or the calibration: the decoding threads also make the grey copies
   // the front-end tracks on (the same bgr_to_grey it would run, so the estimate is the same).
-  ro.grey_copies = !ro.grey_images && r.mode != "sio";
-  ro.use_depth = opt.config.run.use_depth;
+  ro.grey_copies = !ro.grey_images && mode_uses_camera(r.mode);
+  ro.use_depth = opt.config.run.use_depth || mode_uses_depth_dvl(r.mode);
+  ro.use_dvl = opt.config.run.use_dvl || mode_uses_depth_dvl(r.mode);
   DatasetReader reader(opt.sequence, ro, on_event);
   System sys(opt.config, reader.rig());
   sys.set_event_callback(on_event);
@@ -200,11 +211,14 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
   // The run ends with the last measurement of the sensors the mode uses: IMU samples after it
   // would only integrate the IMU open-loop (a real EuRoC folder has 140 s of IMU after its last
   // image), so they are counted, not used, and the run says so (docs/architecture.md).
-  const bool mode_uses_camera = r.mode != "sio", mode_uses_sonar = r.mode != "vio";
   TimeNs t_last_used = -1;
-  if (mode_uses_camera && !reader.cam0_index().empty()) t_last_used = reader.cam0_index().back().t_ns;
-  if (mode_uses_sonar && !reader.sonar_index().empty())
+  if (mode_uses_camera(r.mode) && !reader.cam0_index().empty()) t_last_used = reader.cam0_index().back().t_ns;
+  if (mode_uses_sonar(r.mode) && !reader.sonar_index().empty())
     t_last_used = std::max(t_last_used, reader.sonar_index().back().t_ns);
+  if (mode_uses_depth_dvl(r.mode) && !reader.dvl_samples().empty()) {
+    t_last_used = std::max(t_last_used, reader.dvl_samples().back().t_ns);
+    if (t_first < 0) t_first = reader.dvl_samples().front().t_ns, t_last = reader.dvl_samples().back().t_ns;
+  }
   long long imu_after_end = 0;
   TimeNs t_imu_after_last = -1;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -239,7 +253,10 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     std::snprintf(buf, sizeof(buf),
                   "%lld IMU samples (%.1f s) after the last %s measurement (t = %s s) not used: the run ends there",
                   imu_after_end, ns_to_sec(t_imu_after_last - t_last_used),
-                  mode_uses_camera && mode_uses_sonar ? "camera or sonar" : (mode_uses_camera ? "camera" : "sonar"),
+                  mode_uses_depth_dvl(r.mode)                           ? "DVL"
+                  : mode_uses_camera(r.mode) && mode_uses_sonar(r.mode) ? "camera or sonar"
+                  : mode_uses_camera(r.mode)                            ? "camera"
+                                                                        : "sonar",
                   format_ns_as_seconds(t_last_used).c_str());
     on_event(make_event(t_last_used, EventKind::DataNote, Sensor::Imu,
                         {static_cast<double>(imu_after_end), ns_to_sec(t_imu_after_last - t_last_used), 0, 0, 0, 0},
@@ -330,7 +347,7 @@ RunResult run_sequence(const RunOptions& opt, const std::function<void(double, c
     Trajectory gt;
     for (const auto& g : reader.ground_truth()) gt.poses.push_back({g.t_ns, g.T_WI});
     eval::EvalParams ep;
-    ep.align = r.mode == "sio" ? "se3" : "posyaw";
+    ep.align = r.mode == "sio" ? "se3" : "posyaw";  // dr: yaw and position unobservable, as in vio
     ep.max_dt_s = 0.02;
     try {
       r.accuracy = eval::evaluate(gt, traj, r.mode, ep);

@@ -70,10 +70,19 @@ struct PressureSensorParams {
   double gravity_m_s2 = 9.81;
 };
 
+// A DVL's sensor.yaml keys (Water Linked A50 class, four beams at beam_angle_deg from +z).
+struct DvlSensorParams {
+  double beam_angle_deg = 22.5;
+  double beam_sigma_m_s = 0.01;  // white noise per beam
+  double scale_error = 0.0;      // the instrument's stated scale factor error of all beams
+  double range_min_m = 0.05;
+  double range_max_m = 50.0;
+};
+
 // One sensor's sensor.yaml.
 struct SensorInfo {
   std::string name;         // folder name: imu0, cam0, cam1, sonar0
-  std::string sensor_type;  // imu | camera | sonar3d | pressure
+  std::string sensor_type;  // imu | camera | sonar3d | pressure | dvl
   std::string comment;
   Pose T_BS;  // body <- sensor
   double rate_hz = 0.0;
@@ -82,6 +91,7 @@ struct SensorInfo {
   std::optional<ImuNoise> imu;
   std::optional<SonarGeometry> sonar;
   std::optional<PressureSensorParams> pressure;
+  std::optional<DvlSensorParams> dvl;
 };
 
 // Everything a sequence folder says about its rig.
@@ -89,6 +99,7 @@ struct RigCalibration {
   SensorInfo imu0;
   std::optional<SensorInfo> cam0, cam1, sonar0;
   std::optional<SensorInfo> depth0;  // a pressure sensor
+  std::optional<SensorInfo> dvl0;    // a Doppler velocity log
 };
 
 }  // namespace viso

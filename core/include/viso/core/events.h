@@ -30,10 +30,13 @@ enum class EventKind : std::uint8_t {
   CalibrationFailed,  // detail: the calibration's status
   SensorSilent,       // a live source delivered nothing for a while; values[0]: seconds since its last data
   SensorResumed,      // it delivers again; values[0]: the silence [s]
+  DvlLost,            // the DVL's bottom lock lost; values[0]: seconds without a valid ping
+  DvlRegained,        // values[0]: the time without bottom lock [s]
+  DvlBeamGated,       // a beam refused repeatedly; values[0]: beam, values[1]: pings in a row
 };
-inline constexpr int kEventKinds = static_cast<int>(EventKind::SensorResumed) + 1;
+inline constexpr int kEventKinds = static_cast<int>(EventKind::DvlBeamGated) + 1;
 
-enum class Sensor : std::uint8_t { None, Imu, Cam0, Cam1, Stereo, Sonar, GroundTruth, Estimator };
+enum class Sensor : std::uint8_t { None, Imu, Cam0, Cam1, Stereo, Sonar, GroundTruth, Estimator, Depth, Dvl };
 
 struct Event {
   TimeNs t_ns = -1;  // sensor time it refers to (-1: none, e.g. a file that could not be read)

@@ -1,6 +1,7 @@
 #pragma once
 // Sensor messages: what flows through System::feed. Frames per docs/architecture.md.
 #include <Eigen/Core>
+#include <array>
 #include <opencv2/core/mat.hpp>
 #include <string>
 #include <variant>
@@ -54,6 +55,24 @@ struct PressureSample {
   double temperature_degc = 0.0;
 };
 
+// One DVL ping (docs/data_formats.md, "Depth and DVL": dvl0), in the instrument frame D (x
+// forward, y right, z down). Beam i's direction is d_i = (sin a cos phi_i, sin a sin phi_i, cos a)
+// with a = beam_angle_deg and phi_i = 45 + 90 i deg; it measures v_i = d_i . v_D.
+struct DvlBeam {
+  double velocity_mps = 0.0;  // along the beam
+  double distance_m = 0.0;    // range to the bottom along the beam
+  bool valid = false;
+};
+struct DvlSample {
+  TimeNs t_ns = 0;                 // time of validity (the middle of the ping)
+  Vec3 v_D_mps = Vec3::Zero();     // least squares over the valid beams
+  double fom_mps = 0.0;            // the instrument's figure of merit (a velocity sigma)
+  double altitude_m = 0.0;         // vertical distance to the bottom
+  bool valid = false;              // at least 3 valid beams
+  std::array<DvlBeam, 4> beams{};  // all invalid when the source gives only v_D (a ROS twist)
+  bool has_beams = false;
+};
+
 // Ground-truth state of the body (IMU) frame in the world frame W (EuRoC ground-truth row).
 struct GroundTruthState {
   TimeNs t_ns = 0;
@@ -63,7 +82,7 @@ struct GroundTruthState {
   Vec3 bias_accel_mps2 = Vec3::Zero();
 };
 
-using Measurement = std::variant<ImuSample, StereoFrame, SonarScan, PressureSample>;
+using Measurement = std::variant<ImuSample, StereoFrame, SonarScan, PressureSample, DvlSample>;
 
 // Why an image cannot go to the stereo front-end of camera `cam`, or "": it must be 8-bit grey,
 // BGR or BGRA at the calibrated resolution. The reader skips such a frame; the front-end refuses it.

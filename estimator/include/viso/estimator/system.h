@@ -6,6 +6,7 @@
 // It keeps no trajectory and no event list, so its memory does not grow with the mission.
 // Replaying a dataset and running live are the same calls to feed().
 #include <array>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -32,6 +33,7 @@ namespace viso {
 struct SystemCounts {
   long long imu = 0, frames = 0, scans = 0;
   long long depth = 0, depth_updates = 0, depth_gated = 0;  // pressure samples; of them, updates and gated
+  long long dvl = 0, dvl_updates = 0, dvl_gated = 0;        // DVL pings; of them, updates and gated
   long long imu_refused = 0;                                // out of order / not finite
   long long frames_before_init = 0;
   long long scans_before_init = 0;
@@ -96,6 +98,7 @@ class System {
   const vision::VisualPipeline* visual() const { return visual_.get(); }
   const sonar::SonarUpdater* sonar() const { return sonar_.get(); }
   const filter::DepthUpdater* depth() const { return depth_.get(); }
+  const filter::DvlUpdater* dvl() const { return dvl_.get(); }
   const TimingStats& sonar_timing() const { return sonar_ms_; }
   // The sonar's parts (thread CPU time per scan: preprocessing and surface features, keyframe
   // association and RANSAC, residuals and update); their sum is inside sonar_timing().
@@ -119,6 +122,11 @@ class System {
   void on_frame(const StereoFrame& f);
   void on_scan(const SonarScan& s);
   void on_pressure(const PressureSample& p);
+  void on_dvl(const DvlSample& d);
+  // Depth and DVL samples wait in nav_pending_ until the camera and sonar measurements taken
+  // before them are in (see feed); flush_nav runs those at IMU time t_imu_ns or before.
+  void flush_nav(TimeNs t_imu_ns);
+  TimeNs nav_imu_time(const Measurement& m) const;
   void record_pose(TimeNs t_ns);
   void map_image(TimeNs t_ns, const cv::Mat& image, const Pose& T_WC);
   void map_scan(const SonarScan& s, const Pose& T_WSo);
@@ -144,6 +152,7 @@ class System {
   std::string dynamic_status_;
   std::unique_ptr<sonar::SonarUpdater> sonar_;
   std::unique_ptr<filter::DepthUpdater> depth_;  // with run.use_depth
+  std::unique_ptr<filter::DvlUpdater> dvl_;      // with run.use_dvl
   std::unique_ptr<map::Mapper> mapper_;
   std::unique_ptr<CalibrationRunner> calib_;
   sonar::SonarHealth sonar_health_;
@@ -153,6 +162,7 @@ class System {
   MapSink map_sink_;
   EventCallback event_cb_;
   TimeNs last_pose_t_ns_ = -1;
+  std::deque<Measurement> nav_pending_;
   SystemCounts counts_;
   TimingStats imu_ms_, map_ms_, sonar_ms_, calib_ms_;
   TimingStats sonar_features_ms_, sonar_association_ms_, sonar_update_ms_;

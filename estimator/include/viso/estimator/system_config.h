@@ -6,6 +6,7 @@
 #include "viso/calib/calib_params.h"
 #include "viso/estimator/live_params.h"
 #include "viso/filter/depth_updater.h"
+#include "viso/filter/dvl_updater.h"
 #include "viso/filter/filter_health.h"
 #include "viso/filter/filter_params.h"
 #include "viso/map/map_params.h"
@@ -21,16 +22,24 @@
 namespace viso {
 
 struct RunParams {
-  std::string mode = "viso";    // viso | vio | sio
+  std::string mode = "viso";    // viso | vio | sio | dr
   bool build_map = true;        // colour octree + mesh from the sonar scans
   bool realtime = false;        // pace the replay at sensor time instead of as fast as possible
   int decode_ahead_frames = 8;  // stereo pairs decoded ahead on worker threads (0: in line)
   int decode_threads = 2;       // those worker threads (PNG decoding costs more than the estimator)
   bool use_depth = false;       // the pressure depth sensor (depth0) updates the filter too
+  bool use_dvl = false;         // the DVL (dvl0) updates the filter too
+  double nav_hold_s = 0.05;     // depth and DVL samples wait this long for earlier-taken frames (System::feed)
   template <class V>
   void visit(V& v) {
-    v("mode", mode, "viso (camera + IMU + sonar), vio (camera + IMU) or sio (sonar + IMU)");
+    v("mode", mode,
+      "viso (camera + IMU + sonar), vio (camera + IMU), sio (sonar + IMU) or dr (dead reckoning: IMU + depth + "
+      "DVL)");
     v("use_depth", use_depth, "add the pressure depth sensor's updates (depth0) to any mode");
+    v("use_dvl", use_dvl, "add the DVL's updates (dvl0) to any mode");
+    v("nav_hold_s", nav_hold_s,
+      "depth and DVL samples wait this long for camera frames taken before them (a negative camera time "
+      "offset) [s]");
     v("build_map", build_map, "build the colour octree and mesh from the sonar scans");
     v("realtime", realtime, "pace the replay at sensor time");
     v("decode_ahead_frames", decode_ahead_frames, "stereo pairs decoded ahead on worker threads (0: in line)");
@@ -54,6 +63,7 @@ struct SystemConfig {
   RunParams run;
   filter::FilterParams filter;
   filter::DepthParams depth;
+  filter::DvlParams dvl;
   vision::StereoFrontendParams frontend;
   vision::MsckfParams msckf;
   vision::VisionHealthParams vision_health;
@@ -80,6 +90,7 @@ struct SystemConfig {
               "sio: initialisation while moving (the sonar odometry aligned with the IMU)");
     v.section("sonar", sonar, "sonar front-end and updater (paper III-C)");
     v.section("depth", depth, "the pressure depth sensor's updater (with run.use_depth)");
+    v.section("dvl", dvl, "the DVL's updater (with run.use_dvl)");
     v.section("health", health, "when the sonar is declared lost and the estimate diverged");
     v.section("map", map, "photometric dense map");
     v.section("calib", calib, "sonar-camera calibration (paper III-B)");
@@ -92,7 +103,12 @@ struct SystemConfig {
 // an empty path gives the defaults. Validates the values that have a fixed set of choices.
 SystemConfig load_system_config(const std::string& path);
 
-// True for the modes the system runs: viso, vio, sio.
+// True for the modes the system runs: viso, vio, sio, dr.
 bool is_known_mode(const std::string& mode);
+// Whether a mode runs the camera's updates (viso, vio) or the sonar's (viso, sio); dr runs
+// neither, and always the depth sensor and the DVL (mode_uses_depth_dvl).
+inline bool mode_uses_camera(const std::string& mode) { return mode == "viso" || mode == "vio"; }
+inline bool mode_uses_sonar(const std::string& mode) { return mode == "viso" || mode == "sio"; }
+inline bool mode_uses_depth_dvl(const std::string& mode) { return mode == "dr"; }
 
 }  // namespace viso

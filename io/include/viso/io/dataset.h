@@ -51,9 +51,10 @@ struct DatasetReaderOptions {
   bool use_imu = true;
   bool use_cameras = true;
   bool use_sonar = true;
-  // depth0 (a pressure sensor) as PressureSample measurements. Off by default: the estimator has
-  // no depth update yet, so only the programs that show or convert the data ask for it.
+  // depth0 (a pressure sensor) as PressureSample measurements and dvl0 (a DVL) as DvlSample. Off
+  // by default: a run uses them only when asked (run.use_depth, run.use_dvl).
   bool use_depth = false;
+  bool use_dvl = false;
   bool load_images = true;   // false: StereoFrame carries paths only
   bool grey_images = false;  // 8-bit colour images converted to grey (bgr_to_grey) when read
   bool grey_copies = false;  // colour images kept, with grey copies in left_grey / right_grey
@@ -83,10 +84,11 @@ class DatasetReader {
   bool has_camera() const { return rig_.cam0.has_value(); }
   bool has_sonar() const { return rig_.sonar0.has_value(); }
   bool has_depth() const { return rig_.depth0.has_value(); }
+  bool has_dvl() const { return rig_.dvl0.has_value(); }
   const std::string& path() const { return dir_; }
 
-  // Next measurement in timestamp order (IMU before camera before sonar before depth on equal
-  // times).
+  // Next measurement in timestamp order (IMU before camera before sonar before depth before DVL
+  // on equal times).
   bool next(Measurement* m);
 
   // Ground truth of the body frame, when the folder has it (loaded whole: it is small).
@@ -96,6 +98,8 @@ class DatasetReader {
   const std::vector<FileRow>& sonar_index() const { return sonar_rows_; }
   // depth0's samples (read whole at opening when use_depth: a 100 Hz hour is 9 MB).
   const std::vector<PressureSample>& depth_samples() const { return depth_; }
+  // dvl0's pings (read whole at opening when use_dvl: a 10 Hz hour is 5 MB).
+  const std::vector<DvlSample>& dvl_samples() const { return dvl_; }
 
   const std::map<std::string, SensorCounts>& counts() const { return counts_; }
 
@@ -119,7 +123,8 @@ class DatasetReader {
   std::vector<FileRow> cam0_rows_, cam1_rows_, sonar_rows_;
   std::vector<SonarScan> sonar_recorded_;  // scans from native recordings
   std::vector<PressureSample> depth_;
-  size_t cam_i_ = 0, sonar_i_ = 0, depth_i_ = 0;
+  std::vector<DvlSample> dvl_;
+  size_t cam_i_ = 0, sonar_i_ = 0, depth_i_ = 0, dvl_i_ = 0;
   std::vector<GroundTruthState> ground_truth_;
   std::map<std::string, SensorCounts> counts_;
   std::unique_ptr<Decoder> decoder_;  // started on the first stereo frame; joined by ~DatasetReader
@@ -136,6 +141,7 @@ class DatasetWriter {
   void add_stereo(TimeNs t_ns, const cv::Mat& left, const cv::Mat& right);
   void add_sonar(const SonarScan& scan);       // <t_ns>.pcd
   void add_pressure(const PressureSample& s);  // depth0/data.csv
+  void add_dvl(const DvlSample& s);            // dvl0/data.csv
   void add_groundtruth(const GroundTruthState& s);
   void close();  // flushes all CSVs; called by the destructor too
   const std::string& path() const { return dir_; }

@@ -215,7 +215,7 @@ struct SonarParams {
 // p = surface_pressure + rho_true g (z_surface - z_S) + N(0, noise_pa^2), rounded to
 // resolution_pa, with z_S the sensor's world height and z_surface the world's water surface.
 struct DepthSensorParams {
-  bool enabled = false;
+  bool enabled = true;
   double rate_hz = 50.0;
   double start_offset_s = 0.0113;                        // first sample after the first IMU sample, s
   std::vector<double> position_m = {-0.12, 0.10, 0.06};  // in the body frame
@@ -240,6 +240,48 @@ struct DepthSensorParams {
   }
 };
 
+// A Doppler velocity log (Water Linked A50 class; docs/data_formats.md, "Depth and DVL"), facing
+// down: four beams at beam_angle_deg from its z axis, each ray-cast against the world. A beam is
+// invalid beyond range_max_m, under range_min_m, at more than grazing_cutoff_deg incidence, or by
+// a random dropout; beam i measures (1 + scale_error) d_i . v_D + N(0, beam_sigma_m_s^2). Pings
+// come every 1 / rate_hz + altitude * interval_per_altitude_s_m seconds, at least rate_min_hz.
+struct DvlSensorSimParams {
+  bool enabled = true;
+  double rate_hz = 15.0;                                // at the lowest altitude
+  double rate_min_hz = 4.0;                             // at the highest
+  double interval_per_altitude_s_m = 0.004;             // ping interval growth per metre of altitude
+  double start_offset_s = 0.0527;                       // first ping after the first IMU sample, s
+  std::vector<double> position_m = {0.05, 0.0, -0.16};  // in the body frame
+  // Its axes: x forward, y right, z down of the body, turned by mount_rpy_deg (written to
+  // sensor.yaml) and then by misalignment_deg (the truth, which sensor.yaml does not know).
+  std::vector<double> mount_rpy_deg = {0.0, 0.0, 0.0};
+  std::vector<double> misalignment_deg = {0.2, -0.3, 0.8};
+  double beam_angle_deg = 22.5;
+  double beam_sigma_m_s = 0.01;
+  double scale_error = 0.002;  // the true scale factor error of all beams (sensor.yaml states it)
+  double range_min_m = 0.05, range_max_m = 50.0;
+  double grazing_cutoff_deg = 80.0;
+  double dropout = 0.01;  // random invalid beams
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "simulate the DVL");
+    v("rate_hz", rate_hz, "ping rate at the lowest altitude, Hz");
+    v("rate_min_hz", rate_min_hz, "least ping rate, Hz");
+    v("interval_per_altitude_s_m", interval_per_altitude_s_m, "ping interval growth per metre of altitude, s/m");
+    v("start_offset_s", start_offset_s, "first ping after the first IMU sample, s");
+    v("position_m", position_m, "instrument position in the body frame, m");
+    v("mount_rpy_deg", mount_rpy_deg, "mounting roll, pitch, yaw from facing down, x forward (in sensor.yaml), deg");
+    v("misalignment_deg", misalignment_deg, "true roll, pitch, yaw error of the mounting (not in sensor.yaml), deg");
+    v("beam_angle_deg", beam_angle_deg, "beam angle from the instrument's axis, deg");
+    v("beam_sigma_m_s", beam_sigma_m_s, "white noise per beam, m/s");
+    v("scale_error", scale_error, "true scale factor error of all beams");
+    v("range_min_m", range_min_m, "least beam range, m");
+    v("range_max_m", range_max_m, "greatest beam range, m");
+    v("grazing_cutoff_deg", grazing_cutoff_deg, "no bottom lock above this incidence, deg");
+    v("dropout", dropout, "probability of a random invalid beam");
+  }
+};
+
 struct SimConfig {
   double duration_s = 60.0;
   std::int64_t seed = 1;                             // sensor noise
@@ -252,6 +294,7 @@ struct SimConfig {
   WaterParams water;
   SonarParams sonar;
   DepthSensorParams depth;
+  DvlSensorSimParams dvl;
   template <class V>
   void visit(V& v) {
     v("duration_s", duration_s, "sequence length, s");
@@ -265,6 +308,7 @@ struct SimConfig {
     v.section("water", water);
     v.section("sonar", sonar);
     v.section("depth", depth);
+    v.section("dvl", dvl);
   }
 };
 
