@@ -1,5 +1,6 @@
 #include "viso/core/messages.h"
 
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 namespace viso {
@@ -16,6 +17,11 @@ std::string image_format_problem(const cv::Mat& img, const CameraIntrinsics& cam
     return "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but the calibration says " +
            std::to_string(cam.width) + "x" + std::to_string(cam.height);
   return "";
+}
+
+Vec3 dvl_beam_direction_D(int beam, double beam_angle_deg) {
+  const double a = beam_angle_deg * M_PI / 180.0, phi = (45.0 + 90.0 * beam) * M_PI / 180.0;
+  return Vec3(std::sin(a) * std::cos(phi), std::sin(a) * std::sin(phi), std::cos(a));
 }
 
 }  // namespace viso

@@ -56,6 +56,8 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
       throw InputError(std::string(mode_uses_depth_dvl(mode) ? "mode dr" : "run.use_dvl") +
                        ": the DVL (dvl0/sensor.yaml, sensor_type dvl) is missing");
     dvl_ = std::make_unique<filter::DvlUpdater>(config_.dvl, *rig_.dvl0, rig_.imu0.T_BS);
+    dvl_init_ = std::make_unique<filter::DvlInitializer>(filter::DvlInitParams{}, config_.filter.init, *rig_.dvl0,
+                                                         rig_.imu0.T_BS, config_.filter.gravity_mps2);
   }
   if (config_.run.build_map && rig_.sonar0)
     mapper_ = std::make_unique<map::Mapper>(config_.map, rig_.cam0 ? rig_.cam0->camera : std::nullopt);
@@ -107,6 +109,15 @@ void System::flush_nav(TimeNs t_imu_ns) {
 void System::on_dvl(const DvlSample& d) {
   ++counts_.dvl;
   if (!dvl_) return;
+  if (dvl_init_ && !filter_.initialized()) {
+    // The DVL's velocity vetoes a still window that moved; without a camera (whose alignment
+    // starts a moving VIO) it starts the filter while moving.
+    dvl_init_->add(d);
+    const filter::MotionNote note = dvl_init_->motion_over(config_.filter.init.window_s);
+    if (note.t_to_ns >= note.t_from_ns) filter_.note_motion(note);
+    if (!visual_ && static_sees_motion())
+      start_from_alignment(dvl_init_->try_initialize(filter_.imu_buffer(), filter_.max_extrapolate_ns()));
+  }
   const filter::UpdateResult r = dvl_->process(filter_, d);
   if (r.applied) ++counts_.dvl_updates;
   if (r.chi2_limit > 0 && !r.applied) ++counts_.dvl_gated;
@@ -141,6 +152,7 @@ void System::on_initialized(TimeNs t_ns) {
   if (dvl_) dvl_->attach(filter_);
   dynamic_init_.reset();
   sonar_dynamic_init_.reset();
+  dvl_init_.reset();
   if (filter_.init_status().rfind("fallback", 0) == 0) {
     emit(make_event(t_ns, EventKind::StartWhileMoving, Sensor::Imu,
                     {config_.filter.init.fallback_after_s, 0, 0, 0, 0, 0}, filter_.init_status()));

@@ -13,11 +13,6 @@ constexpr const char* kScaleBlock = "dvl_scale";
 constexpr double kDeg = M_PI / 180.0;
 }  // namespace
 
-Vec3 DvlUpdater::beam_direction(int i, double beam_angle_deg) {
-  const double a = beam_angle_deg * kDeg, phi = (45.0 + 90.0 * i) * kDeg;
-  return Vec3(std::sin(a) * std::cos(phi), std::sin(a) * std::sin(phi), std::cos(a));
-}
-
 double DvlUpdater::predicted_beam(const ImuState& x, const Vec3& w_I, const Pose& T_ID, double k, const Vec3& d_D,
                                   BeamJacobians* J) {
   const Vec3 v_I = x.R_WI.transpose() * x.v_IinW;
@@ -43,7 +38,7 @@ DvlUpdater::DvlUpdater(const DvlParams& params, const SensorInfo& dvl0, const Po
       sensor_(dvl0.dvl.value_or(DvlSensorParams{})),
       T_ID_prior_(T_BI.inverse() * dvl0.T_BS),
       time_offset_ns_(dvl0.time_offset_ns) {
-  for (int i = 0; i < 4; ++i) d_D_[static_cast<std::size_t>(i)] = beam_direction(i, sensor_.beam_angle_deg);
+  for (int i = 0; i < 4; ++i) d_D_[static_cast<std::size_t>(i)] = dvl_beam_direction_D(i, sensor_.beam_angle_deg);
 }
 
 void DvlUpdater::attach(Filter& f) {
@@ -149,7 +144,8 @@ UpdateResult DvlUpdater::process(Filter& f, const DvlSample& m) {
     }
     ++beams_gated_;
     if (b >= 0 && ++gated_in_row_[static_cast<std::size_t>(b)] == p_.beam_gated_events)
-      events_.push_back(make_event(m.t_ns, EventKind::DvlBeamGated, Sensor::Dvl, {static_cast<double>(b), static_cast<double>(p_.beam_gated_events)}));
+      events_.push_back(make_event(m.t_ns, EventKind::DvlBeamGated, Sensor::Dvl,
+                                   {static_cast<double>(b), static_cast<double>(p_.beam_gated_events)}));
   }
   if (keep.empty()) {
     ++stats_.gated_out;

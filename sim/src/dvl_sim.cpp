@@ -13,11 +13,6 @@ constexpr double kDeg = M_PI / 180.0;
 
 Vec3 vec3(const std::vector<double>& v) { return Vec3(v.at(0), v.at(1), v.at(2)); }
 
-// Beam i's unit direction in D, at azimuth 45 + 90 i deg (docs/data_formats.md).
-Vec3 beam_dir(int i, double angle_deg) {
-  const double a = angle_deg * kDeg, phi = (45.0 + 90.0 * i) * kDeg;
-  return Vec3(std::sin(a) * std::cos(phi), std::sin(a) * std::sin(phi), std::cos(a));
-}
 }  // namespace
 
 Pose dvl_T_BD(const DvlSensorSimParams& p, bool true_pose) {
@@ -56,7 +51,7 @@ std::vector<DvlSample> simulate_dvl(const Trajectory& traj, const World& world, 
     double alt_sum = 0.0;
     for (int i = 0; i < 4; ++i) {
       DvlBeam& beam = d.beams[static_cast<std::size_t>(i)];
-      const Vec3 dir_D = beam_dir(i, p.beam_angle_deg);
+      const Vec3 dir_D = dvl_beam_direction_D(i, p.beam_angle_deg);
       const Vec3 dir_W = T_WD.R * dir_D;
       SurfaceHit hit;
       const bool drop = U(rng) < p.dropout;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <vector>
 
+#include "viso/filter/dvl_initializer.h"
 #include "viso/filter/dvl_updater.h"
 #include "viso/filter/error_state.h"
 #include "viso/filter/filter.h"
@@ -19,6 +20,14 @@
 using namespace viso;
 using namespace viso::filter;
 
+TEST_CASE("DVL beams: the directions of docs/data_formats.md, by hand", "[filter][dvl]") {
+  // 22.5 deg from +z at azimuths 45, 135, 225, 315 deg from +x towards +y.
+  const double s = std::sin(22.5 * M_PI / 180.0) / std::sqrt(2.0), c = std::cos(22.5 * M_PI / 180.0);
+  const Vec3 expected[4] = {Vec3(s, s, c), Vec3(-s, s, c), Vec3(-s, -s, c), Vec3(s, -s, c)};
+  for (int i = 0; i < 4; ++i) CHECK((dvl_beam_direction_D(i, 22.5) - expected[i]).norm() < 1e-12);
+  CHECK(s == Approx(0.27060).epsilon(1e-4));
+}
+
 TEST_CASE("DVL beam model: the Jacobians match numerical differentiation", "[filter][dvl]") {
   ImuState x;
   x.R_WI = so3_exp(Vec3(0.3, -0.25, 1.1));
@@ -29,7 +38,7 @@ TEST_CASE("DVL beam model: the Jacobians match numerical differentiation", "[fil
   const Pose T_ID(so3_exp(Vec3(M_PI, 0.02, -0.03)), Vec3(0.05, 0.02, -0.16));
   const double k = 0.004;
   for (int beam = 0; beam < 4; ++beam) {
-    const Vec3 d = DvlUpdater::beam_direction(beam, 22.5);
+    const Vec3 d = dvl_beam_direction_D(beam, 22.5);
     CHECK(d.norm() == Approx(1.0));
     DvlUpdater::BeamJacobians J;
     const double v0 = DvlUpdater::predicted_beam(x, w_m - x.b_g, T_ID, k, d, &J);
@@ -40,14 +49,22 @@ TEST_CASE("DVL beam model: the Jacobians match numerical differentiation", "[fil
       ImuState y = x;
       Pose T = T_ID;
       double ky = k;
-      if (c < 3) y.R_WI = rotation_boxplus(x.R_WI, Vec3::Unit(c) * h);
-      else if (c < 6) y.p_IinW(c - 3) += h;
-      else if (c < 9) y.v_IinW(c - 6) += h;
-      else if (c < 12) y.b_g(c - 9) += h;
-      else if (c < 15) y.b_a(c - 12) += h;
-      else if (c < 18) T.R = rotation_boxplus(T_ID.R, Vec3::Unit(c - 15) * h);
-      else if (c < 21) T.p(c - 18) += h;
-      else ky += h;
+      if (c < 3)
+        y.R_WI = rotation_boxplus(x.R_WI, Vec3::Unit(c) * h);
+      else if (c < 6)
+        y.p_IinW(c - 3) += h;
+      else if (c < 9)
+        y.v_IinW(c - 6) += h;
+      else if (c < 12)
+        y.b_g(c - 9) += h;
+      else if (c < 15)
+        y.b_a(c - 12) += h;
+      else if (c < 18)
+        T.R = rotation_boxplus(T_ID.R, Vec3::Unit(c - 15) * h);
+      else if (c < 21)
+        T.p(c - 18) += h;
+      else
+        ky += h;
       const double numeric = (DvlUpdater::predicted_beam(y, w_m - y.b_g, T, ky, d) - v0) / h;
       const double analytic = c < 15 ? J.imu(0, c) : c < 21 ? J.extrinsic(0, c - 15) : J.scale;
       INFO("beam " << beam << ", column " << c);
@@ -187,4 +204,51 @@ TEST_CASE("DVL: a lost bottom lock is reported and regained", "[filter][dvl]") {
   CHECK(kinds[1] == EventKind::DvlRegained);
   CHECK(r.events[1].values[0] == Approx(3.0).margin(0.2));
   CHECK(ns_to_sec(r.events[0].t_ns) - ns_to_sec(r.events[1].t_ns) < 0);
+}
+
+TEST_CASE("DVL start: moving from the first sample, the tilt and velocity from the DVL and the IMU",
+          "[filter][dvl][init]") {
+  sim::SimConfig c;
+  c.duration_s = 6.0;
+  c.trajectory.still_s = 0.0;
+  c.trajectory.ramp_s = 2.0;
+  const sim::Trajectory traj(c.trajectory, c.duration_s);
+  const sim::World world = sim::build_world(c.world);
+  for (std::uint64_t seed : {41, 42, 43}) {
+    const sim::ImuSequence imu = sim::simulate_imu(traj, c.imu, c.duration_s, c.start_time_ns, seed);
+    const std::vector<DvlSample> pings = sim::simulate_dvl(traj, world, c.dvl, c.duration_s, c.start_time_ns, seed + 1);
+    const SensorInfo dvl0 = sim::dvl_sensor_info(c.dvl);
+    DvlInitializer init(DvlInitParams{}, InitParams{}, dvl0, Pose(), 9.81);
+    ImuBuffer buffer(10.0);
+    InitResult r;
+    MotionNote first_note;
+    size_t j = 0;
+    for (const ImuSample& s : imu.samples) {
+      buffer.push(s);
+      for (; j < pings.size() && pings[j].t_ns <= s.t_ns; ++j) {
+        init.add(pings[j]);
+        if (first_note.t_to_ns < first_note.t_from_ns) first_note = init.motion_over(1.0);
+        if (!r.ok) r = init.try_initialize(buffer, 0);
+      }
+      if (r.ok) break;
+    }
+    INFO("seed " << seed << ": " << r.reason);
+    REQUIRE(r.ok);
+    // The first ping already moves (the ramp starts at once): the veto a still window gets.
+    CHECK(first_note.t_to_ns >= first_note.t_from_ns);
+    CHECK(first_note.reason.find("the DVL measured") != std::string::npos);
+    const double t = 1e-9 * static_cast<double>(r.t_ns - c.start_time_ns);
+    CHECK(t < 1.3);  // a window of 1 s of pings
+    const sim::TrajectoryState st = traj.state(t);
+    // Tilt: the angle between the estimated and the true gravity directions in the body.
+    const Vec3 up_est = r.x.R_WI.transpose() * Vec3::UnitZ(), up_true = st.T_WI.R.transpose() * Vec3::UnitZ();
+    const double tilt_err = std::acos(std::min(1.0, up_est.dot(up_true)));
+    const double v_err = std::abs((r.x.R_WI.transpose() * r.x.v_IinW).norm() - st.v_IinW.norm());
+    const double body_v_err = (r.x.R_WI.transpose() * r.x.v_IinW - st.T_WI.R.transpose() * st.v_IinW).norm();
+    INFO("tilt error " << tilt_err << " rad (sigma " << std::sqrt(r.P(0, 0)) << "), body velocity error " << body_v_err
+                       << " m/s of " << st.v_IinW.norm());
+    CHECK(tilt_err < 3.0 * std::sqrt(r.P(0, 0)));
+    CHECK(body_v_err < 3.0 * std::sqrt(r.P(ImuBlock::kV, ImuBlock::kV)));
+    CHECK(v_err < 0.05);
+  }
 }

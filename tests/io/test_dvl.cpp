@@ -99,10 +99,10 @@ TEST_CASE("dvl0 data.csv: the writer's pings read back in time order, bad rows s
   fs::copy_file(written / "mav0/dvl0/data.csv", seq / "mav0/dvl0/data.csv");
   {
     std::ofstream csv(seq / "mav0/dvl0/data.csv", std::ios::app);
-    csv << row("1025000000", kGood)                                                    // repeats
-        << row("1030000000", "0.1,nan,0.01,0.015,1.2,1,0,0,0,0,0,0,0,0,0,0,0,0")      // NaN
-        << row("1040000000", "0.1,0,0")                                                // columns
-        << row("1050000000", "0.1,0,0,0.01,1.2,2,0,0,0,0,0,0,0,0,0,0,0,0")            // flag 2
+    csv << row("1025000000", kGood)                                                     // repeats
+        << row("1030000000", "0.1,nan,0.01,0.015,1.2,1,0,0,0,0,0,0,0,0,0,0,0,0")        // NaN
+        << row("1040000000", "0.1,0,0")                                                 // columns
+        << row("1050000000", "0.1,0,0,0.01,1.2,2,0,0,0,0,0,0,0,0,0,0,0,0")              // flag 2
         << row("1060000000", "0.1,0,0,0.01,1.2,1,0.1,1.3,1,0.1,1.3,0,0.1,1.3,0,0,0,0")  // 1 beam
         << row("1070000000", "30,0,0,0.01,1.2,1,0.1,1.3,1,0.1,1.3,1,0.1,1.3,1,0,0,0")   // 30 m/s
         << row("1080000000", "0.1,0,0,0.01,-1,1,0.1,1.3,1,0.1,1.3,1,0.1,1.3,1,0,0,0")   // altitude
@@ -169,7 +169,11 @@ TEST_CASE("dvl0 is read only when asked, and when asked a missing data.csv stops
   }
   {
     // A sensor.yaml of another kind in dvl0/.
-    const fs::path seq = write_seq("dvl_wrong_type", "sensor_type: imu\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\ngyroscope_noise_density: 1\ngyroscope_random_walk: 1\naccelerometer_noise_density: 1\naccelerometer_random_walk: 1\n", "");
+    const fs::path seq = write_seq("dvl_wrong_type",
+                                   "sensor_type: imu\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, "
+                                   "0, 1, 0, 0, 0, 0, 1]\ngyroscope_noise_density: 1\ngyroscope_random_walk: "
+                                   "1\naccelerometer_noise_density: 1\naccelerometer_random_walk: 1\n",
+                                   "");
     DatasetReaderOptions o;
     o.use_dvl = true;
     CHECK_THROWS_WITH(DatasetReader(seq.string(), o), Catch::Contains("not a DVL"));

@@ -13,13 +13,6 @@
 using namespace viso;
 using namespace viso::sim;
 
-namespace {
-Vec3 beam_dir(int i, double angle_deg) {
-  const double a = angle_deg * M_PI / 180.0, phi = (45.0 + 90.0 * i) * M_PI / 180.0;
-  return Vec3(std::sin(a) * std::cos(phi), std::sin(a) * std::sin(phi), std::cos(a));
-}
-}  // namespace
-
 TEST_CASE("simulated DVL: beams are the true velocity along them, scaled, within their noise", "[sim][dvl]") {
   SimConfig c;
   c.duration_s = 30.0;
@@ -40,7 +33,7 @@ TEST_CASE("simulated DVL: beams are the true velocity along them, scaled, within
     for (int i = 0; i < 4; ++i) {
       const DvlBeam& b = p.beams[static_cast<std::size_t>(i)];
       if (!b.valid) continue;
-      const double e = b.velocity_mps - 1.01 * beam_dir(i, c.dvl.beam_angle_deg).dot(v_D);
+      const double e = b.velocity_mps - 1.01 * dvl_beam_direction_D(i, c.dvl.beam_angle_deg).dot(v_D);
       sum_sq += e * e;
       ++n;
       // The floor is 1-2 m below: the range along a 22.5 deg beam is the altitude / cos(22.5 deg), roughly.

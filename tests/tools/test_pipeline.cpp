@@ -249,6 +249,33 @@ TEST_CASE("SIO with the depth sensor and the DVL on a narrow sonar, and dead rec
   CHECK_THROWS_WITH(viso::run_sequence(o), Catch::Contains("mode dr") && Catch::Contains("depth0/sensor.yaml"));
 }
 
+TEST_CASE("dead reckoning from a moving start: the DVL vetoes the still window and starts the filter",
+          "[pipeline][dvl][integration]") {
+  const fs::path seq = process_dir() / "seq_dvl_moving";
+  viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+  c.duration_s = 20.0;
+  c.seed = 5;
+  c.camera.enabled = false;
+  c.trajectory.pattern = "wall_survey";
+  c.trajectory.still_s = 0.0;
+  c.trajectory.ramp_s = 2.0;
+  viso::sim::simulate_sequence(c, seq.string());
+  viso::RunOptions o;
+  o.sequence = seq.string();
+  o.out_dir = (process_dir() / "dr_moving").string();
+  o.config.run.mode = "dr";
+  o.config.run.build_map = false;
+  o.plots = false;
+  const viso::RunResult r = viso::run_sequence(o);
+  REQUIRE(r.accuracy);
+  INFO(r.init_status << "; ATE " << r.accuracy->ate.trans.rmse << " m over " << r.path_length_m << " m");
+  // The IMU alone takes the smooth speed-up for stillness at 1 s (accel std under its limit); the
+  // DVL's 0.1-0.2 m/s refuses that window, and its start follows within the next window.
+  CHECK(r.init_status.find("DVL start") != std::string::npos);
+  CHECK(r.init_after_s < 2.5);
+  CHECK(r.accuracy->ate.trans.rmse < 0.01 * r.path_length_m);
+}
+
 TEST_CASE("VIO with the depth sensor: viso run --sensors depth reads depth0 and is at least as good",
           "[pipeline][depth][integration]") {
   const fs::path seq = process_dir() / "seq_depth";

@@ -1,6 +1,7 @@
-// `viso demo [--out DIR]`: simulate a default tank sequence, run VISO, VIO and SIO on it,
-// evaluate them together, build the map and mesh, and write one report.md with the comparison
-// table, the plots, the map renders and where everything is.
+// `viso demo [--out DIR]`: simulate a default tank sequence, run VISO, VIO, SIO, each with the
+// depth sensor and the DVL too, and dead reckoning on it, evaluate them together, build the map
+// and mesh, and write one report.md with the comparison table, the plots, the map renders and
+// where everything is.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -52,19 +53,32 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
     sim::simulate_sequence(sc, seq.string(), [&bar](double f, const char* stage) { bar.update(f, stage); });
   }
 
-  // 2. Run the three modes.
+  // 2. Run the modes, each alone and with the depth sensor and the DVL, and dead reckoning.
+  struct Run {
+    std::string mode, dir, label;
+    bool nav;
+  };
+  const std::vector<Run> runs = {{"viso", "viso", "VISO", false},
+                                 {"vio", "vio", "VIO", false},
+                                 {"sio", "sio", "SIO", false},
+                                 {"viso", "viso_nav", "VISO+depth+DVL", true},
+                                 {"vio", "vio_nav", "VIO+depth+DVL", true},
+                                 {"sio", "sio_nav", "SIO+depth+DVL", true},
+                                 {"dr", "dr", "DR", false}};
+  std::vector<std::string> modes;
   std::vector<RunResult> results;
-  const std::vector<std::string> modes = {"viso", "vio", "sio"};
-  for (const auto& mode : modes) {
+  for (const Run& run : runs) {
     RunOptions o;
     o.sequence = seq.string();
-    o.out_dir = (out / mode).string();
-    o.config.run.mode = mode;
-    o.config.run.build_map = mode == "viso";
+    o.out_dir = (out / run.dir).string();
+    o.config.run.mode = run.mode;
+    o.config.run.use_depth = o.config.run.use_dvl = run.nav;
+    o.config.run.build_map = run.dir == "viso";
     o.plots = false;
     o.argv0 = argv0;
-    ProgressBar bar("demo: running " + mode);
+    ProgressBar bar("demo: running " + run.label);
     results.push_back(run_sequence(o, [&bar](double f, const std::string& s) { bar.update(f, s); }));
+    modes.push_back(run.dir);
   }
 
   // 3. Evaluate together.
@@ -77,11 +91,7 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
   for (size_t i = 0; i < modes.size(); ++i) {
     const std::string est = (out / modes[i] / "trajectory.txt").string();
     try {
-      auto m = eval::evaluate(gt, read_trajectory(est),
-                              modes[i] == "viso"  ? "VISO"
-                              : modes[i] == "vio" ? "VIO"
-                                                  : "SIO",
-                              sr.params);
+      auto m = eval::evaluate(gt, read_trajectory(est), runs[i].label, sr.params);
       m.est_path = est;
       sr.methods.push_back(std::move(m));
     } catch (const std::exception& e) {
@@ -166,7 +176,8 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
     for (size_t k = 0; k < results[i].warnings.size() && k < 3; ++k) md << "; " << results[i].warnings[k];
     md << "\n";
   }
-  md << "\n## Where everything is\n\n- `viso/`, `vio/`, `sio/`: each run's trajectory, calibration.yaml, report\n"
+  md << "\n## Where everything is\n\n- `viso/`, `vio/`, `sio/`, `*_nav/` (with depth and DVL), `dr/`: each run's "
+        "trajectory, calibration.yaml, report\n"
         "- `viso/map.ot`, `viso/map_cloud.ply`, `viso/map_mesh.ply`: the dense map\n"
         "- `evaluation/`: the comparison report and plots\n";
   md.close();
@@ -174,8 +185,10 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("\n%s\n", eval::format_table({sr}).c_str());
   std::printf("demo finished in %.1f s. Report: %s\n", wall, (out / "report.md").string().c_str());
-  std::printf("  runs: %s/{viso,vio,sio}/  map: %s/viso/map_mesh.ply  plots: %s/evaluation/plots/\n", a.out.c_str(),
-              a.out.c_str(), a.out.c_str());
+  std::printf(
+      "  runs: %s/{viso,vio,sio,viso_nav,vio_nav,sio_nav,dr}/  map: %s/viso/map_mesh.ply  plots: "
+      "%s/evaluation/plots/\n",
+      a.out.c_str(), a.out.c_str(), a.out.c_str());
   return 0;
 }
 
@@ -184,7 +197,9 @@ int run_demo(const DemoArgs& a, const std::string& argv0) {
 void register_demo(CLI::App& app, ExitCode& rc) {
   auto a = std::make_shared<DemoArgs>();
   auto argv0 = std::make_shared<std::string>(app.get_name());
-  auto* cmd = app.add_subcommand("demo", "Simulate a tank sequence, run VISO/VIO/SIO, evaluate, map, write report.md");
+  auto* cmd = app.add_subcommand("demo",
+                                 "Simulate a tank sequence, run VISO/VIO/SIO (alone and with depth and DVL) and DR, "
+                                 "evaluate, map, write report.md");
   cmd->add_option("--out", a->out, "output folder")->capture_default_str();
   cmd->add_option("--preset", a->preset, "simulator preset")->capture_default_str();
   cmd->add_option("--duration", a->duration_s, "seconds to simulate")->capture_default_str();

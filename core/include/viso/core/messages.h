@@ -63,6 +63,9 @@ struct DvlBeam {
   double distance_m = 0.0;    // range to the bottom along the beam
   bool valid = false;
 };
+// Beam i's unit direction in D (i = 0..3).
+Vec3 dvl_beam_direction_D(int beam, double beam_angle_deg);
+
 struct DvlSample {
   TimeNs t_ns = 0;                 // time of validity (the middle of the ping)
   Vec3 v_D_mps = Vec3::Zero();     // least squares over the valid beams

@@ -151,8 +151,9 @@ class System {
   std::unique_ptr<sonar::SonarDynamicInitializer> sonar_dynamic_init_;  // sio, before initialisation
   std::string dynamic_status_;
   std::unique_ptr<sonar::SonarUpdater> sonar_;
-  std::unique_ptr<filter::DepthUpdater> depth_;  // with run.use_depth
-  std::unique_ptr<filter::DvlUpdater> dvl_;      // with run.use_dvl
+  std::unique_ptr<filter::DepthUpdater> depth_;       // with run.use_depth
+  std::unique_ptr<filter::DvlUpdater> dvl_;           // with run.use_dvl
+  std::unique_ptr<filter::DvlInitializer> dvl_init_;  // with the DVL, before initialisation
   std::unique_ptr<map::Mapper> mapper_;
   std::unique_ptr<CalibrationRunner> calib_;
   sonar::SonarHealth sonar_health_;

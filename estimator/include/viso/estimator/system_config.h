@@ -6,6 +6,7 @@
 #include "viso/calib/calib_params.h"
 #include "viso/estimator/live_params.h"
 #include "viso/filter/depth_updater.h"
+#include "viso/filter/dvl_initializer.h"
 #include "viso/filter/dvl_updater.h"
 #include "viso/filter/filter_health.h"
 #include "viso/filter/filter_params.h"

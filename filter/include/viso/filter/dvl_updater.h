@@ -29,11 +29,11 @@ struct DvlParams {
   bool estimate_extrinsic = true;  // T_ID online (a pose block), else sensor.yaml's
   double extrinsic_rotation_sigma_deg = 2.0;
   double extrinsic_position_sigma_m = 0.01;
-  bool estimate_scale = true;      // k online, prior sigma max(|scale_error|, scale_sigma_min)
+  bool estimate_scale = true;  // k online, prior sigma max(|scale_error|, scale_sigma_min)
   double scale_sigma_min = 0.002;
   double chi2_p = 0.999;
-  double lost_after_s = 1.0;       // no valid ping for this long: bottom lock lost
-  int beam_gated_events = 10;      // a beam refused in this many pings in a row is reported
+  double lost_after_s = 1.0;           // no valid ping for this long: bottom lock lost
+  int beam_gated_events = 10;          // a beam refused in this many pings in a row is reported
   double twist_sigma_min_mps = 0.005;  // floor of a velocity-only ping's sigma
 
   template <class V>
@@ -68,13 +68,11 @@ class DvlUpdater : public UpdaterFor<DvlSample> {
   };
   static double predicted_beam(const ImuState& x, const Vec3& w_I, const Pose& T_ID, double k, const Vec3& d_D,
                                BeamJacobians* J = nullptr);
-  // Beam i's unit direction in D (i = 0..3, at azimuths 45 + 90 i deg).
-  static Vec3 beam_direction(int i, double beam_angle_deg);
 
   // Events since the last call (bottom lock lost and regained, a beam gated repeatedly).
   std::vector<Event> take_events();
-  Pose T_ID() const;       // the estimate (sensor.yaml's when not estimated)
-  double scale() const;    // k
+  Pose T_ID() const;     // the estimate (sensor.yaml's when not estimated)
+  double scale() const;  // k
   long long pings_invalid() const { return pings_invalid_; }
   long long beams_used() const { return beams_used_; }
   long long beams_gated() const { return beams_gated_; }

@@ -102,6 +102,9 @@ class Filter {
   // Bias-corrected angular velocity in I at time t (interpolated), for time-offset Jacobians.
   bool angular_velocity_at(TimeNs t_ns, Vec3* w_I) const;
 
+  // How far past its newest IMU sample the filter extrapolates (filter.max_extrapolate_s).
+  TimeNs max_extrapolate_ns() const { return static_cast<TimeNs>(params_.max_extrapolate_s * 1e9); }
+
   // Number of zero-velocity updates applied so far.
   long long zupt_count() const { return zupt_count_; }
 
@@ -109,7 +112,6 @@ class Filter {
   // The IMU samples from the state's time to t_ns > it (ImuBuffer::between, extrapolating at
   // most max_extrapolate_s); false if the buffer does not cover them.
   bool segment_from_state(TimeNs t_ns, std::vector<ImuSample>* seg) const;
-  TimeNs max_extrapolate_ns() const { return static_cast<TimeNs>(params_.max_extrapolate_s * 1e9); }
   void predict_output(const ImuSample& s);
   void try_zupt();
   // The vibration path of try_zupt: the extra measurement variance when [t0, t_new] is still
