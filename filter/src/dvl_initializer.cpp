@@ -8,8 +8,8 @@
 
 namespace viso::filter {
 
-DvlInitializer::DvlInitializer(const DvlInitParams& p, const InitParams& init, const SensorInfo& dvl0,
-                               const Pose& T_BI, double gravity_mps2)
+DvlInitializer::DvlInitializer(const DvlInitParams& p, const InitParams& init, const SensorInfo& dvl0, const Pose& T_BI,
+                               double gravity_mps2)
     : p_(p),
       init_(init),
       T_ID_(T_BI.inverse() * dvl0.T_BS),

@@ -85,9 +85,14 @@ int run_bench(const BenchArgs& a) {
     std::string label = mode;
     if (!cfg_name.empty()) label += " [" + cfg_name + "]";
     if (a.repeat > 1) label += " (" + std::to_string(rep + 1) + "/" + std::to_string(a.repeat) + ")";
-    o.out_dir = (fs::path(a.out) / (cfg_name.empty() ? mode : mode + "_" + cfg_name)).string();
-    o.config.run.mode = mode;
-    o.config.run.build_map = mode != "vio";
+    std::string dir = mode;
+    if (const auto plus = dir.find('+'); plus != std::string::npos) dir[plus] = '_';
+    o.out_dir = (fs::path(a.out) / (cfg_name.empty() ? dir : dir + "_" + cfg_name)).string();
+    // "MODE+nav": the mode with the depth sensor and the DVL.
+    const bool nav = mode.size() > 4 && mode.compare(mode.size() - 4, 4, "+nav") == 0;
+    o.config.run.mode = nav ? mode.substr(0, mode.size() - 4) : mode;
+    if (nav) o.config.run.use_depth = o.config.run.use_dvl = true;
+    o.config.run.build_map = o.config.run.mode != "vio" && o.config.run.mode != "dr";
     o.config.run.decode_ahead_frames = 0;  // one core: the images are decoded in line
     o.plots = false;
     const RunResult r = run_sequence(o);
@@ -142,10 +147,11 @@ void add_pipeline(CLI::App* cmd, ExitCode& rc) {
   cmd->add_option("--out", a->out, "working folder")->capture_default_str();
   cmd->add_option("--preset", a->preset, "simulator preset when simulating")->capture_default_str();
   cmd->add_option("--duration", a->duration_s, "seconds to simulate")->capture_default_str();
-  cmd->add_option("--modes", a->modes, "modes to run (vio viso sio, or vio,sio)")
+  cmd->add_option("--modes", a->modes,
+                  "modes to run (vio viso sio dr, or vio,sio; MODE+nav adds the depth sensor and the DVL)")
       ->capture_default_str()
       ->delimiter(',')
-      ->check(CLI::IsMember({"viso", "vio", "sio"}));
+      ->check(CLI::IsMember({"viso", "vio", "sio", "dr", "viso+nav", "vio+nav", "sio+nav"}));
   cmd->add_option("--threads", a->threads, "OpenCV threads (1 = the one-core figure)")->capture_default_str();
   cmd->add_option("--config", a->configs,
                   "YAML config over the defaults; repeat it to compare configs (runs interleaved); the bench sets "

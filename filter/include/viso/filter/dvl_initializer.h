@@ -20,7 +20,7 @@
 namespace viso::filter {
 
 struct DvlInitParams {
-  double window_s = 1.0;         // pings a and b this far apart (at least half of it)
+  double window_s = 1.0;           // pings a and b this far apart (at least half of it)
   double still_speed_mps = 0.025;  // moving: the window's mean speed over this and 4 of its sigma
   double sigma_velocity_mps = 0.02;
   double sigma_roll_pitch_rad = 0.01;
