@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Builds VISO-F and runs the demo: simulate a tank sequence, run VISO/VIO/SIO, evaluate, map.
+# Builds VISO-F and runs the demo: simulate a tank sequence, run VISO/VIO/SIO (alone and with depth
+# and DVL) and DR, evaluate, map.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc 2>/dev/null || echo 2)
