@@ -62,8 +62,8 @@ class Node {
     if (!is_known_mode(config_.run.mode) || mode_uses_depth_dvl(config_.run.mode))
       throw InputError("viso_ros: ~mode must be viso, vio or sio, got '" + config_.run.mode + "'");
     if (config_.run.use_dvl) throw InputError("viso_ros: run.use_dvl: the node subscribes no DVL yet");
-    uses_camera_ = config_.run.mode != "sio";
-    uses_sonar_ = config_.run.mode != "vio";
+    uses_camera_ = mode_uses_camera(config_.run.mode);
+    uses_sonar_ = mode_uses_sonar(config_.run.mode);
     if (uses_camera_ && (!rig_.cam0 || !rig_.cam1))
       throw InputError("viso_ros: mode " + config_.run.mode + " needs cam0 and cam1 in the rig");
     if (uses_sonar_ && !rig_.sonar0)

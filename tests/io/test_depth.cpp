@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/nav_sequence.h"
 #include "../common/process_temp_dir.h"
 #include "viso/core/errors.h"
 #include "viso/io/dataset.h"
@@ -17,12 +18,7 @@ using namespace viso;
 
 namespace {
 
-void write_text(const fs::path& p, const std::string& s) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p) << s;
-}
-
-const char* kIdentity = "T_BS:\n  cols: 4\n  rows: 4\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n";
+using viso_test::write_text;
 
 std::string depth_yaml(const std::string& extra) {
   return std::string("sensor_type: pressure\n") +
@@ -31,19 +27,8 @@ std::string depth_yaml(const std::string& extra) {
 }
 
 // A sequence with an IMU at 100 Hz over 0.1 s and the given depth0 folder.
-fs::path write_seq(const std::string& name, const std::string& depth_sensor_yaml, const std::string& depth_csv) {
-  const fs::path seq = viso_test::process_temp_dir() / name;
-  fs::remove_all(seq);
-  write_text(seq / "mav0/imu0/sensor.yaml",
-             std::string("sensor_type: imu\n") + kIdentity +
-                 "rate_hz: 100\ngyroscope_noise_density: 1e-4\ngyroscope_random_walk: 1e-5\n"
-                 "accelerometer_noise_density: 1e-3\naccelerometer_random_walk: 1e-4\n");
-  std::string imu = "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
-  for (int k = 0; k <= 10; ++k) imu += std::to_string(1000000000LL + 10000000LL * k) + ",0,0,0,0,0,9.81\n";
-  write_text(seq / "mav0/imu0/data.csv", imu);
-  if (!depth_sensor_yaml.empty()) write_text(seq / "mav0/depth0/sensor.yaml", depth_sensor_yaml);
-  if (!depth_csv.empty()) write_text(seq / "mav0/depth0/data.csv", depth_csv);
-  return seq;
+fs::path write_seq(const std::string& name, const std::string& sensor_yaml, const std::string& csv) {
+  return viso_test::write_nav_sequence(name, "depth0", sensor_yaml, csv);
 }
 
 }  // namespace

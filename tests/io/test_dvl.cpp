@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/nav_sequence.h"
 #include "../common/process_temp_dir.h"
 #include "viso/core/errors.h"
 #include "viso/io/dataset.h"
@@ -18,10 +19,7 @@ using namespace viso;
 
 namespace {
 
-void write_text(const fs::path& p, const std::string& s) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p) << s;
-}
+using viso_test::write_text;
 
 std::string dvl_yaml(const std::string& extra) {
   return std::string("%YAML:1.0\nsensor_type: dvl\n") +
@@ -31,18 +29,7 @@ std::string dvl_yaml(const std::string& extra) {
 
 // A sequence with an IMU at 100 Hz over 0.1 s and the given dvl0 folder.
 fs::path write_seq(const std::string& name, const std::string& sensor_yaml, const std::string& csv) {
-  const fs::path seq = viso_test::process_temp_dir() / name;
-  fs::remove_all(seq);
-  write_text(seq / "mav0/imu0/sensor.yaml",
-             "sensor_type: imu\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n"
-             "rate_hz: 100\ngyroscope_noise_density: 1e-4\ngyroscope_random_walk: 1e-5\n"
-             "accelerometer_noise_density: 1e-3\naccelerometer_random_walk: 1e-4\n");
-  std::string imu = "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
-  for (int k = 0; k <= 10; ++k) imu += std::to_string(1000000000LL + 10000000LL * k) + ",0,0,0,0,0,9.81\n";
-  write_text(seq / "mav0/imu0/data.csv", imu);
-  if (!sensor_yaml.empty()) write_text(seq / "mav0/dvl0/sensor.yaml", sensor_yaml);
-  if (!csv.empty()) write_text(seq / "mav0/dvl0/data.csv", csv);
-  return seq;
+  return viso_test::write_nav_sequence(name, "dvl0", sensor_yaml, csv);
 }
 
 // One row: t, v_D, fom, altitude, valid, then per beam v, distance, valid.

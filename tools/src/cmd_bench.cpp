@@ -92,8 +92,8 @@ int run_bench(const BenchArgs& a) {
     const bool nav = mode.size() > 4 && mode.compare(mode.size() - 4, 4, "+nav") == 0;
     o.config.run.mode = nav ? mode.substr(0, mode.size() - 4) : mode;
     if (nav) o.config.run.use_depth = o.config.run.use_dvl = true;
-    o.config.run.build_map = o.config.run.mode != "vio" && o.config.run.mode != "dr";
-    o.config.run.decode_ahead_frames = 0;  // one core: the images are decoded in line
+    o.config.run.build_map = mode_uses_sonar(o.config.run.mode);  // vio and dr: no map
+    o.config.run.decode_ahead_frames = 0;                         // one core: the images are decoded in line
     o.plots = false;
     const RunResult r = run_sequence(o);
     std::printf("%s: %.1f s of data in %.2f s = %.1fx real time, peak memory %.0f MiB\n", label.c_str(), r.sequence_s,

@@ -89,7 +89,7 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
   if (!is_known_mode(r.mode) || mode_uses_depth_dvl(r.mode))
     throw InputError("live: mode must be viso, vio or sio, got '" + r.mode + "'");
   if (opt.config.run.use_dvl) throw InputError("live: run.use_dvl: viso live has no DVL source yet");
-  const bool uses_camera = r.mode != "sio", uses_sonar = r.mode != "vio";
+  const bool uses_camera = mode_uses_camera(r.mode), uses_sonar = mode_uses_sonar(r.mode);
   const bool replaying = !opt.replay.empty();
   if (!replaying) {
     if (!opt.mavlink_in) throw InputError("live: --mavlink-in udp:IP:PORT is the IMU of a live run");
