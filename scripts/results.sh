@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Regenerates docs/results.md, the README's results table: for each simulator preset it simulates
-# one sequence, runs the estimator on it in each mode (VIO, VISO, and SIO where the preset's sonar
-# data differ from tank_normal's), and tabulates the translation RMSE in % of distance travelled
-# and the rotation RMSE from each run's report.json.
-#   bash scripts/results.sh [--duration S] [--seed N] [--out WORKDIR]
+# one sequence, runs the estimator on it in each mode (VIO, VISO, and SIO and DR where the preset's
+# sonar data differ from tank_normal's), each but DR also with the depth sensor and the DVL, and
+# tabulates the translation RMSE in % of distance travelled and the rotation RMSE from each run's
+# report.json.
+#   bash scripts/results.sh [--duration S] [--seed N] [--out WORKDIR] [--table FILE]
 # --duration: seconds simulated per preset (default 60). --seed: the simulator's seed (default 1).
 # --out: where the sequences and runs go (default: a temporary folder, removed at the end).
+# --table: the file written (default docs/results.md).
 # Needs build/tools/viso (bash scripts/test.sh builds it; VISO=PATH, from the repository, overrides).
 # Exits 1 if a simulation or a run fails; docs/results.md is only replaced when all succeeded.
 set -euo pipefail
@@ -14,18 +16,22 @@ HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 DURATION=60
 SEED=1
 WORK=""
-usage() { sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; }
+OUTFILE=docs/results.md
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION=${2:?--duration needs a value}; shift 2 ;;
     --seed) SEED=${2:?--seed needs a value}; shift 2 ;;
     --out) WORK=${2:?--out needs a value}; shift 2 ;;
+    --table) OUTFILE=${2:?--table needs a value}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "results: unknown argument '$1'" >&2; usage >&2; exit 1 ;;
   esac
 done
 # WORKDIR is taken relative to where the script was called from; everything else to the repository.
 if [ -n "$WORK" ]; then mkdir -p "$WORK" && WORK="$(cd "$WORK" && pwd)"; fi
+case "$OUTFILE" in /*) ;; *) OUTFILE="$PWD/$OUTFILE" ;; esac
+[ "$OUTFILE" != "$PWD/docs/results.md" ] || OUTFILE="$HERE/docs/results.md"
 cd "$HERE"
 
 VISO="${VISO:-build/tools/viso}"
@@ -39,8 +45,9 @@ fi
 mkdir -p "$WORK" docs
 
 PRESETS=(tank_normal tank_dark tank_blackout tank_turbid lake)
-# tank_dark and tank_blackout change only the water's light and the camera: their sonar data are
-# tank_normal's, so SIO is run on tank_normal, tank_turbid and lake only.
+# tank_dark and tank_blackout change only the water's light and the camera: their sonar, depth
+# and DVL data are tank_normal's, so SIO and DR are run on tank_normal, tank_turbid and lake only.
+MODES=(vio vio+nav viso viso+nav sio sio+nav dr)
 sio_runs() { case "$1" in tank_normal|tank_turbid|lake) return 0 ;; *) return 1 ;; esac; }
 
 NOMAP="$WORK/nomap.yaml"
@@ -68,11 +75,14 @@ for P in "${PRESETS[@]}"; do
   rm -rf "${WORK:?}/$P"
   echo "results: simulating $P ($DURATION s, seed $SEED)"
   run_logged "$WORK/${P}_sim.log" "$VISO" sim --preset "$P" --duration "$DURATION" --seed "$SEED" --out "$WORK/$P"
-  for M in vio viso sio; do
-    if [ "$M" = sio ] && ! sio_runs "$P"; then continue; fi
+  for M in "${MODES[@]}"; do
+    case "$M" in sio*|dr) sio_runs "$P" || continue ;; esac
+    # MODE+nav: the mode with the depth sensor and the DVL.
+    ARGS=(--mode "${M%+nav}")
+    [ "$M" = "${M%+nav}" ] || ARGS+=(--sensors depth,dvl)
     rm -rf "${WORK:?}/${P}_$M"
     echo "results: running $M on $P"
-    run_logged "$WORK/${P}_$M.log" "$VISO" run "$WORK/$P" --mode "$M" --out "$WORK/${P}_$M" --config "$NOMAP" \
+    run_logged "$WORK/${P}_$M.log" "$VISO" run "$WORK/$P" "${ARGS[@]}" --out "$WORK/${P}_$M" --config "$NOMAP" \
       --quiet --no-plots
     "$PY" - "$WORK/${P}_$M/report.json" "$P" "$M" >> "$CELLS" <<'EOF'
 import json, sys
@@ -94,7 +104,6 @@ fi
 CPU=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -n 1)
 MACHINE="$(nproc) cores, ${CPU:-unknown CPU}"
 
-OUTFILE=docs/results.md
 TMP="$WORK/results.md"
 "$PY" - "$CELLS" "$COMMANDS" "$TMP" "$(date +%F)" "$COMMIT" "$MACHINE" "$DURATION" "$SEED" "$ELAPSED" \
   "${PRESETS[@]}" <<'EOF'
@@ -112,14 +121,14 @@ with open(commands_path) as f:
 def cell(preset, mode):
     if (preset, mode) in cells:
         return cells[(preset, mode)]
-    if mode == "sio" and preset == "tank_dark":
-        return "(tank_normal's sonar data)"
-    if mode == "sio":
-        return "(the same)"
+    if mode.startswith("sio") or mode == "dr":
+        return "(tank_normal's data)" if preset == "tank_dark" else "(the same)"
     return "-"
 
 rows = ["| mode | " + " | ".join(presets) + " |", "|---|" + "---|" * len(presets)]
-for mode, name in (("vio", "VIO "), ("viso", "VISO"), ("sio", "SIO ")):
+names = (("vio", "VIO"), ("vio+nav", "VIO + depth + DVL"), ("viso", "VISO"), ("viso+nav", "VISO + depth + DVL"),
+         ("sio", "SIO"), ("sio+nav", "SIO + depth + DVL"), ("dr", "DR"))
+for mode, name in names:
     rows.append(f"| {name} | " + " | ".join(cell(p, mode) for p in presets) + " |")
 
 text = f"""# VISO-F results
@@ -134,9 +143,11 @@ Generated by `bash scripts/results.sh --duration {duration} --seed {seed}`; do n
 Simulated {duration} s sequences, seed {seed}, own initialisation, online calibration on, no map
 (`run: {{build_map: false}}`; the map does not change the trajectory). Translation RMSE in % of
 distance travelled / rotation RMSE (report.json: `accuracy.trans_rmse_percent_of_path`,
-`accuracy.ate.rotation_deg.rmse`). VIO and VISO are aligned in position and yaw (4-DoF, what a
-VIO cannot observe), SIO by SE(3). tank_dark and tank_blackout have tank_normal's sonar data, so
-SIO runs on tank_normal, tank_turbid and lake only.
+`accuracy.ate.rotation_deg.rmse`). VIO, VISO and DR are aligned in position and yaw (4-DoF, what
+they cannot observe), SIO by SE(3). "+ depth + DVL": `--sensors depth,dvl`. DR (`--mode dr`) is
+the paper's dead-reckoning baseline: IMU, depth and DVL, no camera, no sonar. tank_dark and
+tank_blackout have tank_normal's sonar, depth and DVL data, so SIO and DR run on tank_normal,
+tank_turbid and lake only.
 
 """ + "\n".join(rows) + """
 
