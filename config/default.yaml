@@ -327,6 +327,8 @@ live:  # viso live: queues and the merge of the sources
   scan_queue: 8  # sonar scans waiting (the oldest dropped beyond)
   map_queue: 8  # map work waiting (new work dropped beyond)
   pressure_queue: 64  # depth samples waiting (the oldest dropped beyond)
+  dvl_queue: 16  # DVL pings waiting (the oldest dropped beyond)
+  dvl_max_wait_ms: 400  # longest wait for a live DVL to pass a measurement's time (its reports come a ping's processing late) [ms]
   source_timeout_ms: 1000  # a camera or sonar silent this long (IMU time) is reported and no longer waited for [ms]
 mavlink:  # viso live: the ODOMETRY feed to the autopilot
   rate_hz: 30  # ODOMETRY messages per second (4-50)

@@ -234,8 +234,9 @@ std::vector<PressureSample> read_depth_csv(const std::string& path, const EventF
 
 // dvl0/data.csv: `timestamp, vx, vy, vz, fom, altitude, valid, (v_i, distance_i, valid_i) x 4`. A
 // row that is not 19 finite numbers, has a flag other than 0 or 1, a negative fom, altitude or
-// distance, a speed no vehicle has, a valid ping with fewer than 3 valid beams, or that does not
-// advance in time is skipped and named.
+// distance, a speed no vehicle has, a valid ping with 1 or 2 valid beams, or that does not advance
+// in time is skipped and named. A valid ping whose four beams are all 0 (invalid, no numbers) is a
+// velocity-only ping (a source that gives v_D alone, as a ROS twist does): fom is its sigma.
 std::vector<DvlSample> read_dvl_csv(const std::string& path, const EventFn& warn, SensorCounts* counts) {
   constexpr double kMaxSpeedMps = 20.0;
   LineReader reader(path);
@@ -265,6 +266,7 @@ std::vector<DvlSample> read_dvl_csv(const std::string& path, const EventFn& warn
       d.valid = x[5] == 1.0;
       d.has_beams = true;
       int valid_beams = 0;
+      bool beam_numbers = false;
       bool flags = flag(x[5]), negative = x[3] < 0.0 || x[4]<0.0, fast = d.v_D_mps.norm()> kMaxSpeedMps;
       for (int i = 0; i < 4; ++i) {
         DvlBeam& b = d.beams[static_cast<std::size_t>(i)];
@@ -273,6 +275,7 @@ std::vector<DvlSample> read_dvl_csv(const std::string& path, const EventFn& warn
         flags = flags && flag(x[8 + 3 * i]);
         b.valid = x[8 + 3 * i] == 1.0;
         valid_beams += b.valid ? 1 : 0;
+        beam_numbers = beam_numbers || b.velocity_mps != 0.0 || b.distance_m != 0.0;
         negative = negative || b.distance_m < 0.0;
         fast = fast || std::abs(b.velocity_mps) > kMaxSpeedMps;
       }
@@ -282,10 +285,11 @@ std::vector<DvlSample> read_dvl_csv(const std::string& path, const EventFn& warn
         why = "a negative figure of merit, altitude or beam distance";
       else if (fast)
         why = "a velocity over " + std::to_string(static_cast<int>(kMaxSpeedMps)) + " m/s";
-      else if (d.valid && valid_beams < 3)
+      else if (d.valid && valid_beams < 3 && (valid_beams > 0 || beam_numbers))
         why = "marked valid with " + std::to_string(valid_beams) + " valid beams (at least 3 make a velocity)";
       else if (t <= last_t)
         why = "timestamp " + f[0] + (t == last_t ? " repeats" : " goes backwards");
+      d.has_beams = !(d.valid && valid_beams == 0);  // else a velocity-only ping
     }
     if (!why.empty()) {
       emit(warn, EventKind::DataSkipped, reader.where() + why + "; DVL row skipped");
@@ -744,19 +748,24 @@ void DatasetWriter::add_sonar(const SonarScan& scan) {
   f_->sonar << scan.t_ns << ',' << name << '\n';
 }
 
+const char* dvl_csv_header() {
+  return "#timestamp [ns],vx [m s^-1],vy [m s^-1],vz [m s^-1],fom [m s^-1],altitude [m],valid,"
+         "v_0 [m s^-1],distance_0 [m],valid_0,v_1 [m s^-1],distance_1 [m],valid_1,"
+         "v_2 [m s^-1],distance_2 [m],valid_2,v_3 [m s^-1],distance_3 [m],valid_3";
+}
+
+void write_dvl_row(std::ostream& o, const DvlSample& s) {
+  const std::streamsize precision = o.precision(9);
+  o << s.t_ns << ',' << s.v_D_mps.x() << ',' << s.v_D_mps.y() << ',' << s.v_D_mps.z() << ',' << s.fom_mps << ','
+    << s.altitude_m << ',' << (s.valid ? 1 : 0);
+  for (const DvlBeam& b : s.beams) o << ',' << b.velocity_mps << ',' << b.distance_m << ',' << (b.valid ? 1 : 0);
+  o << '\n';
+  o.precision(precision);
+}
+
 void DatasetWriter::add_dvl(const DvlSample& s) {
-  if (!f_->dvl.is_open()) {
-    open_csv(f_->dvl, fs::path(dir_) / "mav0" / "dvl0" / "data.csv",
-             "#timestamp [ns],vx [m s^-1],vy [m s^-1],vz [m s^-1],fom [m s^-1],altitude [m],valid,"
-             "v_0 [m s^-1],distance_0 [m],valid_0,v_1 [m s^-1],distance_1 [m],valid_1,"
-             "v_2 [m s^-1],distance_2 [m],valid_2,v_3 [m s^-1],distance_3 [m],valid_3",
-             false);
-    f_->dvl << std::setprecision(9);
-  }
-  f_->dvl << s.t_ns << ',' << s.v_D_mps.x() << ',' << s.v_D_mps.y() << ',' << s.v_D_mps.z() << ',' << s.fom_mps << ','
-          << s.altitude_m << ',' << (s.valid ? 1 : 0);
-  for (const DvlBeam& b : s.beams) f_->dvl << ',' << b.velocity_mps << ',' << b.distance_m << ',' << (b.valid ? 1 : 0);
-  f_->dvl << '\n';
+  if (!f_->dvl.is_open()) open_csv(f_->dvl, fs::path(dir_) / "mav0" / "dvl0" / "data.csv", dvl_csv_header(), false);
+  write_dvl_row(f_->dvl, s);
 }
 
 void DatasetWriter::add_pressure(const PressureSample& s) {

@@ -106,6 +106,8 @@ void FeedQuality::on_event(const Event& e) {
     case EventKind::SonarRegained: sonar_lost_ = sonar_weak_ = false; break;
     case EventKind::SonarWeakGeometry: sonar_weak_ = true; break;
     case EventKind::Diverged: diverged_ = true; break;
+    case EventKind::DvlLost: dvl_lost_ = true; break;
+    case EventKind::DvlRegained: dvl_lost_ = false; break;
     case EventKind::SensorSilent:
     case EventKind::SensorResumed: {
       const bool silent = e.kind == EventKind::SensorSilent;
@@ -123,6 +125,7 @@ int8_t FeedQuality::quality() const {
   if (camera_ && (vision_lost_ || camera_silent_)) q -= 50;
   if (sonar_ && (sonar_lost_ || sonar_silent_)) q -= 30;
   if (sonar_ && sonar_weak_) q -= 20;
+  if (dvl_lost_) q -= 40;  // only a run with the DVL reports it
   return static_cast<int8_t>(std::max(0, q));
 }
 

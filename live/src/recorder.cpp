@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "viso/core/errors.h"
+#include "viso/io/dataset.h"
 #include "viso/io/pcd.h"
 #include "viso/io/sensor_yaml.h"
 
@@ -39,11 +40,12 @@ std::size_t image_bytes(const cv::Mat& m) { return m.empty() ? 0 : m.total() * m
 }  // namespace
 
 Recorder::Recorder(const std::string& dir, const RigCalibration& rig, const std::string& rig_dir, bool cameras,
-                   bool sonar, bool pressure, std::size_t max_queued_bytes)
+                   bool sonar, bool pressure, bool dvl, std::size_t max_queued_bytes)
     : mav_((fs::path(dir) / "mav0").string()),
       cameras_(cameras && rig.cam0),
       sonar_(sonar && rig.sonar0),
       pressure_(pressure),
+      dvl_(dvl),
       max_bytes_(max_queued_bytes) {
   const fs::path mav(mav_);
   if (fs::exists(mav / "imu0" / "data.csv"))
@@ -74,6 +76,10 @@ Recorder::Recorder(const std::string& dir, const RigCalibration& rig, const std:
     // have no safe default, and the reader ignores the folder, saying so, until one is added.
     if (rig.depth0) sensor_yaml(mav, rig_dir, *rig.depth0);
   }
+  if (dvl_) {
+    open_csv(dvl_csv_, mav / "dvl0", dvl_csv_header(), false);
+    if (rig.dvl0) sensor_yaml(mav, rig_dir, *rig.dvl0);  // likewise: beam_sigma_m_s has no default
+  }
   writer_ = std::thread([this] { writer_loop(); });
 }
 
@@ -97,6 +103,9 @@ void Recorder::push(Work w, std::size_t bytes) {
 void Recorder::imu(const ImuSample& s) { push(s, 0); }
 void Recorder::pressure(const PressureSample& s) {
   if (pressure_) push(s, 0);
+}
+void Recorder::dvl(const DvlSample& s) {
+  if (dvl_) push(s, 0);
 }
 void Recorder::frame(const StereoFrame& f) {
   if (!cameras_) return;
@@ -141,6 +150,9 @@ void Recorder::write(const Work& w) {
   } else if (const auto* p = std::get_if<PressureSample>(&w)) {
     depth_csv_ << p->t_ns << ',' << p->pressure_pa << ',' << p->temperature_degc << '\n';
     if (!depth_csv_) failed = (mav / "depth0" / "data.csv").string();
+  } else if (const auto* d = std::get_if<DvlSample>(&w)) {
+    write_dvl_row(dvl_csv_, *d);
+    if (!dvl_csv_) failed = (mav / "dvl0" / "data.csv").string();
   } else if (const auto* f = std::get_if<StereoFrame>(&w)) {
     const std::string name = std::to_string(f->t_ns) + ".png";
     const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, 1};
@@ -173,6 +185,7 @@ void Recorder::write(const Work& w) {
   }
   if (std::holds_alternative<ImuSample>(w)) ++counts_.imu;
   if (std::holds_alternative<PressureSample>(w)) ++counts_.pressure;
+  if (std::holds_alternative<DvlSample>(w)) ++counts_.dvl;
   if (std::holds_alternative<StereoFrame>(w)) ++counts_.frames;
   if (std::holds_alternative<SonarScan>(w)) ++counts_.scans;
 }
@@ -184,7 +197,7 @@ void Recorder::finish() {
   }
   cv_.notify_one();
   if (writer_.joinable()) writer_.join();
-  for (std::ofstream* f : {&imu_csv_, &depth_csv_, &cam_csv_[0], &cam_csv_[1], &sonar_csv_})
+  for (std::ofstream* f : {&imu_csv_, &depth_csv_, &dvl_csv_, &cam_csv_[0], &cam_csv_[1], &sonar_csv_})
     if (f->is_open()) f->close();
 }
 

@@ -12,7 +12,9 @@ Replay::Replay(const std::string& seq_dir, const ReplayOptions& options, EventFn
   auto open = [&](bool imu, bool cam, bool sonar, Sensor s) {
     DatasetReaderOptions o = opt_.reader;
     o.use_imu = imu, o.use_cameras = cam, o.use_sonar = sonar;
-    o.use_depth = imu && opt_.reader.use_depth;  // the IMU's thread also replays the depth sensor
+    // The IMU's thread also replays the depth sensor and the DVL.
+    o.use_depth = imu && opt_.reader.use_depth;
+    o.use_dvl = imu && opt_.reader.use_dvl;
     readers_.push_back(std::make_unique<DatasetReader>(seq_dir, o, on_event));
     sensors_.push_back(s);
   };
@@ -67,6 +69,8 @@ void Replay::run_source(int k, Runtime& rt) {
       rt.push_scan(std::move(*c));
     else if (auto* p = std::get_if<PressureSample>(&m))
       rt.push_pressure(*p);
+    else if (auto* d = std::get_if<DvlSample>(&m))
+      rt.push_dvl(*d);
     TimeNs prev = t_end_ns_.load();
     while (t > prev && !t_end_ns_.compare_exchange_weak(prev, t)) {
     }

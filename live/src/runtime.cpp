@@ -32,6 +32,7 @@ void Runtime::expect(Sensor s) {
   if (s == Sensor::Imu) expected_[kImu] = true;
   if (s == Sensor::Stereo || s == Sensor::Cam0) expected_[kFrame] = true;
   if (s == Sensor::Sonar) expected_[kScan] = true;
+  if (s == Sensor::Dvl) expected_[kDvl] = true;
 }
 
 void Runtime::start() {
@@ -88,11 +89,17 @@ void Runtime::push_pressure(const PressureSample& p) {
   push_bounded(pressure_, p, p_.pressure_queue, kPressure, &counts_.pressure_in, &counts_.pressure_dropped);
 }
 
+void Runtime::push_dvl(const DvlSample& d) {
+  if (recorder_) recorder_->dvl(d);
+  push_bounded(dvl_, d, p_.dvl_queue, kDvl, &counts_.dvl_in, &counts_.dvl_dropped);
+}
+
 void Runtime::source_done(Sensor s) {
   std::lock_guard<std::mutex> l(mutex_);
   if (s == Sensor::Imu) done_[kImu] = true;
   if (s == Sensor::Stereo || s == Sensor::Cam0) done_[kFrame] = true;
   if (s == Sensor::Sonar) done_[kScan] = true;
+  if (s == Sensor::Dvl) done_[kDvl] = true;
   cv_.notify_all();
 }
 
@@ -137,17 +144,22 @@ void Runtime::estimator_loop() {
     consider(kFrame, frames_);
     consider(kScan, scans_);
     consider(kPressure, pressure_);
+    consider(kDvl, dvl_);
     if (src < 0) {
       if (finishing_) return;
       cv_.wait(l);
       continue;
     }
-    // Released when every other expected source that is still running has passed its time.
-    bool passed = true;
-    for (int k = 0; k < 4; ++k)
-      if (k != src && expected_[k] && !done_[k] && !silent_[k] && latest_t_[k] < t) passed = false;
-    const int64_t due = arrival + static_cast<int64_t>(p_.max_wait_ms * kMs);
-    if (!passed && now_ns() < due) {
+    // Released when every other expected source that is still running has passed its time, or
+    // when the wait for the ones that have not ran out (dvl_max_wait_ms for the DVL, whose reports
+    // come a ping's processing after their time; max_wait_ms for the others).
+    int64_t due = -1;
+    for (int k = 0; k < kSources; ++k)
+      if (k != src && expected_[k] && !done_[k] && !silent_[k] && latest_t_[k] < t) {
+        const int64_t due_k = arrival + static_cast<int64_t>((k == kDvl ? p_.dvl_max_wait_ms : p_.max_wait_ms) * kMs);
+        due = std::max(due, due_k);
+      }
+    if (due >= 0 && now_ns() < due) {
       cv_.wait_for(l, std::chrono::nanoseconds(due - now_ns()));
       continue;
     }
@@ -190,8 +202,28 @@ void Runtime::estimator_loop() {
       l.lock();
       continue;
     }
+    if (src == kDvl) {
+      const DvlSample d = dvl_.front().m;
+      dvl_.pop_front();
+      if (late) {
+        ++counts_.dvl_dropped;
+        continue;
+      }
+      last_fed_t_ = t;
+      ++counts_.dvl_fed;
+      l.unlock();
+      const long long before = sys_.counts().dvl_updates;
+      sys_.feed(d);
+      // A DVL update moved the state, or the DVL started the filter (a moving start).
+      if (sys_.counts().dvl_updates != before || (sys_.initialized() && !was_initialized_)) publish_state();
+      was_initialized_ = sys_.initialized();
+      l.lock();
+      continue;
+    }
     const bool frame = src == kFrame;
-    const bool lagging = now_ns() - arrival > static_cast<int64_t>(p_.max_lag_ms * kMs);
+    // The time a frame or scan may wait for the DVL is not lag.
+    const double lag_ms = p_.max_lag_ms + (expected_[kDvl] && !done_[kDvl] ? p_.dvl_max_wait_ms : 0.0);
+    const bool lagging = now_ns() - arrival > static_cast<int64_t>(lag_ms * kMs);
     Measurement m;
     if (frame) {
       m = std::move(frames_.front().m);
@@ -223,11 +255,11 @@ std::vector<Event> Runtime::check_silence(TimeNs t) {
   std::vector<Event> out;
   if (first_imu_fed_t_ < 0) first_imu_fed_t_ = t;
   const TimeNs timeout = static_cast<TimeNs>(p_.source_timeout_ms * kMs);
-  for (int k : {kFrame, kScan}) {
+  for (int k : {kFrame, kScan, kDvl}) {
     if (!expected_[k] || done_[k]) continue;
     const TimeNs last = latest_t_[k] >= 0 ? latest_t_[k] : first_imu_fed_t_;
     const double quiet_s = ns_to_sec(t - last);
-    const Sensor s = k == kFrame ? Sensor::Stereo : Sensor::Sonar;
+    const Sensor s = k == kFrame ? Sensor::Stereo : k == kScan ? Sensor::Sonar : Sensor::Dvl;
     if (!silent_[k] && t - last > timeout) {
       silent_[k] = true;
       out.push_back(make_event(t, EventKind::SensorSilent, s, {quiet_s}));

@@ -4,18 +4,29 @@
 // another reads or removes them.
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <system_error>
 
 namespace viso_test {
 
-// <temp>/viso_test_<pid>, created.
+// <temp>/viso_test_<pid>, created; removed with everything in it when the process exits (the
+// integration cases leave gigabytes of sequences there), unless VISO_KEEP_TEST_DIRS is set.
 inline std::filesystem::path process_temp_dir() {
-  const auto d =
-      std::filesystem::temp_directory_path() / ("viso_test_" + std::to_string(static_cast<long long>(::getpid())));
-  std::filesystem::create_directories(d);
-  return d;
+  struct Removed {
+    std::filesystem::path dir;
+    pid_t pid;
+    ~Removed() {
+      std::error_code ec;
+      if (::getpid() == pid && !std::getenv("VISO_KEEP_TEST_DIRS")) std::filesystem::remove_all(dir, ec);
+    }
+  };
+  static const Removed removed{
+      std::filesystem::temp_directory_path() / ("viso_test_" + std::to_string(static_cast<long long>(::getpid()))),
+      ::getpid()};
+  std::filesystem::create_directories(removed.dir);
+  return removed.dir;
 }
 
 // A fresh, empty sub-folder of process_temp_dir(), removed with everything in it when it goes out of scope.

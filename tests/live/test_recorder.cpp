@@ -1,5 +1,6 @@
 // The recorder of `viso live --record`: what it is handed comes back unchanged through the
-// sequence reader (IMU doubles, image pixels, scan points), pressure as depth0 rows, and a full
+// sequence reader (IMU doubles, image pixels, scan points), pressure and DVL pings as depth0 and
+// dvl0 rows, and a full
 // queue drops frames (counted) but never IMU rows.
 #include <catch2/catch.hpp>
 #include <filesystem>
@@ -44,14 +45,14 @@ bool same_pixels(const cv::Mat& a, const cv::Mat& b) {
 
 }  // namespace
 
-TEST_CASE("recorder: a sequence handed to it reads back unchanged, with the rig and the pressure rows",
+TEST_CASE("recorder: a sequence handed to it reads back unchanged, with the rig, the pressure and DVL rows",
           "[live][integration]") {
   const fs::path dir = simulated("recorder_roundtrip");
   const std::vector<viso::Measurement> in = read_all(dir / "seq");
   viso::DatasetReader reader((dir / "seq").string());
   const fs::path rec = dir / "rec";
   {
-    Recorder r(rec.string(), reader.rig(), (dir / "seq").string(), true, true, true);
+    Recorder r(rec.string(), reader.rig(), (dir / "seq").string(), true, true, true, true);
     for (const auto& m : in) {
       if (const auto* s = std::get_if<viso::ImuSample>(&m)) r.imu(*s);
       if (const auto* f = std::get_if<viso::StereoFrame>(&m)) r.frame(*f);
@@ -59,12 +60,19 @@ TEST_CASE("recorder: a sequence handed to it reads back unchanged, with the rig 
     }
     r.pressure({1'000'000'000, 101325.0 + 9.81 * 997.0 * 2.0, 14.5});
     r.pressure({1'100'000'000, 101325.0 + 9.81 * 997.0 * 2.1, 14.5});
+    viso::DvlSample ping;
+    ping.t_ns = 1'050'000'000;
+    ping.v_D_mps = viso::Vec3(0.2, -0.05, 0.01);
+    ping.fom_mps = 0.002, ping.altitude_m = 1.25, ping.valid = true, ping.has_beams = true;
+    for (int i = 0; i < 4; ++i) ping.beams[static_cast<size_t>(i)] = {0.01 * (i + 1), 1.3 + 0.01 * i, i != 1};
+    r.dvl(ping);
     r.finish();
     const auto k = r.counts();
     CHECK(k.frames_dropped == 0);
     CHECK(k.scans_dropped == 0);
     CHECK(k.write_errors == 0);
     CHECK(k.pressure == 2);
+    CHECK(k.dvl == 1);
     CHECK(r.error().empty());
   }
   const std::vector<viso::Measurement> out = read_all(rec);
@@ -109,8 +117,13 @@ TEST_CASE("recorder: a sequence handed to it reads back unchanged, with the rig 
   std::getline(depth, row);
   CHECK(header == "#timestamp [ns],pressure [Pa],temperature [degC]");
   CHECK(row.rfind("1000000000,120886.", 0) == 0);
+  std::ifstream dvl(rec / "mav0" / "dvl0" / "data.csv");
+  std::getline(dvl, header);
+  std::getline(dvl, row);
+  CHECK(header.rfind("#timestamp [ns],vx [m s^-1],", 0) == 0);
+  CHECK(row == "1050000000,0.2,-0.05,0.01,0.002,1.25,1,0.01,1.3,1,0.02,1.31,0,0.03,1.32,1,0.04,1.33,1");
   // A second recording into the same folder is refused rather than mixed into it.
-  CHECK_THROWS_WITH(Recorder(rec.string(), reader.rig(), "", true, true, true), Catch::Contains("already holds"));
+  CHECK_THROWS_WITH(Recorder(rec.string(), reader.rig(), "", true, true, true, true), Catch::Contains("already holds"));
 }
 
 TEST_CASE("recorder: a full queue drops frames and counts them, IMU rows are never dropped", "[live]") {
@@ -122,7 +135,7 @@ TEST_CASE("recorder: a full queue drops frames and counts them, IMU rows are nev
   cam.name = "cam0", cam.sensor_type = "camera", cam.camera = viso::CameraIntrinsics{};
   rig.cam0 = cam;
   // Room for one 640x480 grey image: frames pushed faster than PNG encoding can keep up overflow.
-  Recorder r(dir.string(), rig, "", true, false, false, 640 * 480 + 100);
+  Recorder r(dir.string(), rig, "", true, false, false, false, 640 * 480 + 100);
   viso::StereoFrame f;
   f.left = cv::Mat(480, 640, CV_8UC1);
   cv::randu(f.left, 0, 255);

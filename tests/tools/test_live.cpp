@@ -2,12 +2,20 @@
 // then gives exactly viso run's trajectory; the IMU-rate poses computed in the IMU thread equal
 // the filter's own prediction; the ODOMETRY stream arrives on a real loopback socket, every
 // datagram checks, and its count and rate are the feed's.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -564,4 +572,210 @@ TEST_CASE("viso live with the depth sensor: its samples merged in order, viso ru
   viso::Measurement m;
   while (rec.next(&m)) n += std::holds_alternative<viso::PressureSample>(m);
   CHECK(n == 500);
+}
+
+namespace {
+
+// The DVL's side of a TCP connection: a listening loopback socket and the one client it accepts.
+class DvlServer {
+ public:
+  DvlServer() {
+    srv_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    const int one = 1;
+    ::setsockopt(srv_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ok_ = srv_ >= 0 && ::bind(srv_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 && ::listen(srv_, 1) == 0;
+    socklen_t len = sizeof(a);
+    ::getsockname(srv_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+  }
+  ~DvlServer() {
+    if (client_ >= 0) ::close(client_);
+    if (srv_ >= 0) ::close(srv_);
+  }
+  bool ok() const { return ok_; }
+  int port() const { return port_; }
+  bool accept_client(int timeout_ms) {
+    pollfd p{srv_, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) != 1) return false;
+    client_ = ::accept(srv_, nullptr, nullptr);
+    return client_ >= 0;
+  }
+  bool send_line(const std::string& s) {
+    const std::string l = s + "\n";
+    return ::send(client_, l.data(), l.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(l.size());
+  }
+
+ private:
+  int srv_ = -1, client_ = -1, port_ = 0;
+  bool ok_ = false;
+};
+
+// A ping as the A50 reports it (json_v3.1 velocity report), on the DVL's own clock [us].
+std::string a50_report(const viso::DvlSample& d, long long tov_us, long long tot_us) {
+  nlohmann::json j;
+  j["time"] = 100.0;
+  j["vx"] = d.v_D_mps.x(), j["vy"] = d.v_D_mps.y(), j["vz"] = d.v_D_mps.z();
+  j["fom"] = d.fom_mps;
+  j["covariance"] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  j["altitude"] = d.valid ? d.altitude_m : -1.0;
+  for (int i = 0; i < 4; ++i) {
+    const auto& b = d.beams[static_cast<size_t>(i)];
+    j["transducers"].push_back({{"id", i},
+                                {"velocity", b.valid ? b.velocity_mps : 0.0},
+                                {"distance", b.valid ? b.distance_m : -1.0},
+                                {"rssi", -30.0},
+                                {"nsd", -90.0},
+                                {"beam_valid", b.valid}});
+  }
+  j["velocity_valid"] = d.valid;
+  j["status"] = 0;
+  j["format"] = "json_v3.1";
+  j["type"] = "velocity";
+  j["time_of_validity"] = tov_us;
+  j["time_of_transmission"] = tot_us;
+  return j.dump();
+}
+
+}  // namespace
+
+TEST_CASE("viso live dead reckoning on live sensors: IMU and pressure over MAVLink, the DVL A50 over TCP",
+          "[live][dvl][integration]") {
+  const auto dir = viso_test::process_temp_dir() / "live_dr";
+  std::filesystem::remove_all(dir);
+  viso::sim::SimConfig c = viso::sim::make_preset("tank_normal");
+  c.duration_s = 10.0;
+  c.seed = 9;
+  c.camera.enabled = false;
+  c.sonar.enabled = false;
+  viso::sim::simulate_sequence(c, (dir / "seq").string());
+  viso::RunOptions ro;
+  ro.sequence = (dir / "seq").string();
+  ro.out_dir = (dir / "run").string();
+  ro.config.run.mode = "dr";
+  ro.config.run.build_map = false;
+  ro.write_map = false;
+  ro.plots = false;
+  viso::run_sequence(ro);
+
+  int imu_port = 0;
+  {
+    viso::live::UdpReceiver a("127.0.0.1", 0);
+    imu_port = a.port();
+  }
+  DvlServer dvl;
+  REQUIRE(dvl.ok());
+  viso::LiveOptions lo;
+  lo.mavlink_in = viso::live::UdpEndpoint{"127.0.0.1", imu_port};
+  lo.dvl_in = viso::live::parse_dvl_endpoint("tcp:127.0.0.1:" + std::to_string(dvl.port()));
+  lo.rig = ro.sequence;
+  lo.out_dir = (dir / "live").string();
+  lo.record_dir = (dir / "recorded").string();
+  lo.config = ro.config;
+  std::atomic<bool> sent_all{false};
+  lo.stop_requested = [&] { return sent_all.load(); };
+  viso::LiveResult r;
+  std::thread live([&] { r = viso::run_live(lo, nullptr); });
+  REQUIRE(dvl.accept_client(5000));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the autopilot's socket opens
+
+  // The vehicle: IMU as HIGHRES_IMU, pressure as SCALED_PRESSURE2 (hPa, its boot clock), each
+  // sent at its time; each DVL ping as an A50 report on the DVL's clock (unix-like, microseconds),
+  // sent 120 ms after its time of validity, as the A50's processing delays it.
+  viso::DatasetReaderOptions o = viso::sequence_reader_options();
+  o.use_cameras = false, o.use_sonar = false, o.use_depth = true, o.use_dvl = true;
+  viso::DatasetReader reader(ro.sequence, o);
+  viso::live::UdpSender to_ap({"127.0.0.1", imu_port});
+  constexpr long long kDvlClockUs = 1'700'000'000'000'000LL, kProcessingNs = 120'000'000LL;
+  std::deque<std::pair<long long, std::string>> dvl_out;  // (send time, line)
+  viso::Measurement m;
+  long long t0 = -1, imu_sent = 0, pressure_sent = 0, pings_sent = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  uint8_t seq = 0;
+  auto send_dvl_until = [&](long long t) {
+    for (; !dvl_out.empty() && dvl_out.front().first <= t; dvl_out.pop_front()) {
+      std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(dvl_out.front().first - t0));
+      REQUIRE(dvl.send_line(dvl_out.front().second));
+      ++pings_sent;
+    }
+  };
+  while (reader.next(&m)) {
+    const long long t = viso::timestamp_of(m);
+    if (t0 < 0) t0 = t;
+    const long long boot_ns = t - t0 + 60'000'000'000LL;  // the autopilot booted a minute before
+    send_dvl_until(t);
+    std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(t - t0));
+    if (const auto* s = std::get_if<viso::ImuSample>(&m)) {
+      REQUIRE(
+          to_ap.send(viso::live::mavlink::encode(highres_imu(*s, static_cast<uint64_t>(boot_ns / 1000)), seq++, 1, 1)));
+      ++imu_sent;
+    } else if (const auto* p = std::get_if<viso::PressureSample>(&m)) {
+      viso::live::mavlink::ScaledPressure2 sp;
+      sp.time_boot_ms = static_cast<uint32_t>(boot_ns / 1'000'000);
+      sp.press_abs = static_cast<float>(p->pressure_pa / 100.0);
+      sp.temperature = static_cast<int16_t>(std::lround(p->temperature_degc * 100.0));
+      REQUIRE(to_ap.send(viso::live::mavlink::encode(sp, seq++, 1, 1)));
+      ++pressure_sent;
+    } else if (const auto* d = std::get_if<viso::DvlSample>(&m)) {
+      const long long tov = kDvlClockUs + t / 1000;
+      dvl_out.emplace_back(t + kProcessingNs, a50_report(*d, tov, tov + kProcessingNs / 1000));
+    }
+  }
+  send_dvl_until(std::numeric_limits<long long>::max());
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  sent_all = true;
+  live.join();
+
+  INFO(r.init_status);
+  for (const auto& w : r.warnings) INFO(w);
+  const auto& k = r.counts;
+  INFO("dvl in " << k.dvl_in << " fed " << k.dvl_fed << " dropped " << k.dvl_dropped << " of " << pings_sent
+                 << "; pressure in " << k.pressure_in << " fed " << k.pressure_fed << " of " << pressure_sent);
+  CHECK(k.imu_in >= static_cast<uint64_t>(0.99 * imu_sent));
+  CHECK(k.dvl_in == static_cast<uint64_t>(pings_sent));
+  // The merge waited for the DVL's late reports: none fell behind it.
+  CHECK(k.dvl_fed == k.dvl_in);
+  CHECK(k.pressure_fed >= static_cast<uint64_t>(0.95 * pressure_sent));
+  REQUIRE(r.init_status.rfind("initialised", 0) == 0);
+  CHECK(r.recorded.dvl == k.dvl_in);
+  bool dvl_counted = false, imu_counted = false;
+  for (const auto& w : r.warnings) {
+    dvl_counted |= w.find("dvl-in: 1 connections") == 0 && w.find(" 0 bad lines, 0 clock jumps") != std::string::npos;
+    imu_counted |= w.find("mavlink-in:") == 0 && w.find(" 0 clock jumps") != std::string::npos;
+  }
+  CHECK(dvl_counted);
+  CHECK(imu_counted);
+  // The offline run's estimate, up to the transport (float IMU and pressure, stamps through the
+  // clock offsets): the poses, one per ping, paired in time. The live run's clock is the local
+  // one: its offset to the sequence's is the one that pairs the most pings within 2 ms.
+  const auto live_p = positions(lo.out_dir + "/trajectory.txt");
+  const auto off_p = positions(ro.out_dir + "/trajectory.txt");
+  REQUIRE(off_p.size() > 40);
+  REQUIRE(!live_p.empty());
+  auto paired = [&](long long offset_us, std::vector<double>* dist) {
+    int n = 0;
+    for (const auto& [t_us, p] : off_p) {
+      const auto it = live_p.lower_bound(t_us + offset_us - 2000);
+      if (it == live_p.end() || it->first > t_us + offset_us + 2000) continue;
+      ++n;
+      if (dist) dist->push_back(std::hypot(it->second[0] - p[0], it->second[1] - p[1], it->second[2] - p[2]));
+    }
+    return n;
+  };
+  long long best = 0;
+  int best_n = -1;
+  for (const auto& [t_us, p] : off_p) {
+    const int n = paired(live_p.begin()->first - t_us, nullptr);
+    if (n > best_n) best_n = n, best = live_p.begin()->first - t_us;
+  }
+  std::vector<double> d;
+  paired(best, &d);
+  std::sort(d.begin(), d.end());
+  REQUIRE(!d.empty());
+  INFO(d.size() << " of " << off_p.size() << " poses paired, median " << d[d.size() / 2] << " m, max " << d.back());
+  CHECK(d.size() > 0.9 * off_p.size());
+  CHECK(d[d.size() / 2] < 0.01);
+  CHECK(d.back() < 0.05);
 }

@@ -20,7 +20,8 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
 
 struct LiveArgs {
-  std::string replay, out = "out/live", mode, mavlink_out, mavlink_in, sonar_in, sonar_ip, rig, record;
+  std::string replay, out = "out/live", mode, mavlink_out, mavlink_in, sonar_in, sonar_ip, rig, record, dvl_in;
+  std::vector<std::string> sensors;
   std::string camera, camera_right;
   bool camera_side_by_side = false;
   double camera_latency_ms = 0.0, camera_file_start_s = 0.0;
@@ -42,10 +43,12 @@ void print_summary(const LiveOptions& o, const LiveResult& r) {
   std::printf("viso live: %s, %.1f s of data in %.1f s at --speed %g\n", r.mode.c_str(), r.sequence_s, r.wall_s,
               o.speed);
   std::printf("  %s\n", r.init_status.c_str());
-  std::printf("  in: %llu IMU, %llu frames, %llu scans; fed: %llu, %llu, %llu\n",
+  std::printf("  in: %llu IMU, %llu frames, %llu scans, %llu pressure, %llu DVL; fed: %llu, %llu, %llu, %llu, %llu\n",
               static_cast<unsigned long long>(c.imu_in), static_cast<unsigned long long>(c.frames_in),
-              static_cast<unsigned long long>(c.scans_in), static_cast<unsigned long long>(c.imu_fed),
-              static_cast<unsigned long long>(c.frames_fed), static_cast<unsigned long long>(c.scans_fed));
+              static_cast<unsigned long long>(c.scans_in), static_cast<unsigned long long>(c.pressure_in),
+              static_cast<unsigned long long>(c.dvl_in), static_cast<unsigned long long>(c.imu_fed),
+              static_cast<unsigned long long>(c.frames_fed), static_cast<unsigned long long>(c.scans_fed),
+              static_cast<unsigned long long>(c.pressure_fed), static_cast<unsigned long long>(c.dvl_fed));
   std::printf(
       "  dropped: frames %llu (lag) %llu (queue) %llu (late), scans %llu / %llu / %llu, map %llu of %llu\n",
       static_cast<unsigned long long>(c.frames_dropped_lag), static_cast<unsigned long long>(c.frames_dropped_queue),
@@ -64,12 +67,14 @@ void print_summary(const LiveOptions& o, const LiveResult& r) {
   if (r.stalled) std::printf("  STOPPED: the estimator fell %d IMU samples behind\n", o.config.live.imu_queue);
   for (const auto& w : r.warnings) std::printf("  %s\n", w.c_str());
   if (!o.record_dir.empty())
-    std::printf("  recorded to %s: %llu IMU, %llu frames, %llu scans, %llu pressure; dropped %llu frames, %llu scans\n",
-                o.record_dir.c_str(), static_cast<unsigned long long>(r.recorded.imu),
-                static_cast<unsigned long long>(r.recorded.frames), static_cast<unsigned long long>(r.recorded.scans),
-                static_cast<unsigned long long>(r.recorded.pressure),
-                static_cast<unsigned long long>(r.recorded.frames_dropped),
-                static_cast<unsigned long long>(r.recorded.scans_dropped));
+    std::printf(
+        "  recorded to %s: %llu IMU, %llu frames, %llu scans, %llu pressure, %llu DVL; dropped %llu frames, %llu "
+        "scans\n",
+        o.record_dir.c_str(), static_cast<unsigned long long>(r.recorded.imu),
+        static_cast<unsigned long long>(r.recorded.frames), static_cast<unsigned long long>(r.recorded.scans),
+        static_cast<unsigned long long>(r.recorded.pressure), static_cast<unsigned long long>(r.recorded.dvl),
+        static_cast<unsigned long long>(r.recorded.frames_dropped),
+        static_cast<unsigned long long>(r.recorded.scans_dropped));
   std::printf("  outputs in %s: trajectory.txt, trajectory_imu.txt, live_report.json\n", o.out_dir.c_str());
 }
 }  // namespace
@@ -87,6 +92,7 @@ void register_live(CLI::App& app, ExitCode& rc) {
   cmd->add_option("--sonar-in", a->sonar_in,
                   "live: the Sonar 3D-15 on udp:IP:PORT (udp:224.0.0.96:4747 joins its group)");
   cmd->add_option("--sonar-ip", a->sonar_ip, "live: accept sonar datagrams only from this address");
+  cmd->add_option("--dvl-in", a->dvl_in, "live: the DVL A50's JSON reports from tcp:HOST[:PORT] (port 16171)");
   cmd->add_option("--rig", a->rig, "live: folder with mav0/<sensor>/sensor.yaml for imu0, cam0, cam1, sonar0");
   cmd->add_option("--camera", a->camera,
                   "live: the stereo camera: /dev/videoN or an index, a GStreamer pipeline, or a video file");
@@ -102,8 +108,11 @@ void register_live(CLI::App& app, ExitCode& rc) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--max-seconds", a->max_seconds, "stop after this much sensor time (0: all)");
   cmd->add_option("--mavlink-out", a->mavlink_out, "send ODOMETRY and HEARTBEAT to udp:HOST:PORT");
-  cmd->add_option("--mode", a->mode, "viso, vio or sio (default from config)")
-      ->check(CLI::IsMember({"viso", "vio", "sio"}));
+  cmd->add_option("--mode", a->mode, "viso, vio, sio or dr (IMU + depth + DVL; default from config)")
+      ->check(CLI::IsMember({"viso", "vio", "sio", "dr"}));
+  cmd->add_option("--sensors", a->sensors, "navigation sensors added to the mode: depth (depth0), dvl (dvl0)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"depth", "dvl"}));
   cmd->add_option("--out", a->out, "output folder")->capture_default_str();
   cmd->add_option("--record", a->record, "write everything received as a sequence folder DIR (viso run reads it)");
   add_config_options(cmd, &a->config);
@@ -118,8 +127,10 @@ void register_live(CLI::App& app, ExitCode& rc) {
       o.max_seconds = a->max_seconds;
       o.config = load_config(a->config);
       if (!a->mode.empty()) o.config.run.mode = a->mode;
+      for (const std::string& s : a->sensors) (s == "depth" ? o.config.run.use_depth : o.config.run.use_dvl) = true;
+      if (!a->dvl_in.empty()) o.dvl_in = live::parse_dvl_endpoint(a->dvl_in);
       if (a->no_map) o.config.run.build_map = false;
-      if (o.config.run.mode == "vio") o.config.run.build_map = false;
+      if (o.config.run.mode == "vio" || o.config.run.mode == "dr") o.config.run.build_map = false;
       if (!a->mavlink_out.empty()) o.mavlink_out = live::parse_udp_endpoint(a->mavlink_out);
       if (!a->mavlink_in.empty()) o.mavlink_in = live::parse_udp_endpoint(a->mavlink_in);
       if (!a->sonar_in.empty()) o.sonar_in = live::parse_udp_endpoint(a->sonar_in);

@@ -53,6 +53,9 @@ void write_report(const LiveOptions& opt, const LiveResult& r, const std::string
                  {"pressure_in", c.pressure_in},
                  {"pressure_fed", c.pressure_fed},
                  {"pressure_dropped", c.pressure_dropped},
+                 {"dvl_in", c.dvl_in},
+                 {"dvl_fed", c.dvl_fed},
+                 {"dvl_dropped", c.dvl_dropped},
                  {"imu_poses", c.imu_poses},
                  {"map_done", c.map_done},
                  {"map_dropped", c.map_dropped},
@@ -71,6 +74,7 @@ void write_report(const LiveOptions& opt, const LiveResult& r, const std::string
                    {"frames", k.frames},
                    {"scans", k.scans},
                    {"pressure", k.pressure},
+                   {"dvl", k.dvl},
                    {"frames_dropped", k.frames_dropped},
                    {"scans_dropped", k.scans_dropped},
                    {"write_errors", k.write_errors}};
@@ -86,9 +90,9 @@ void write_report(const LiveOptions& opt, const LiveResult& r, const std::string
 LiveResult run_live(const LiveOptions& opt, const std::function<void(double, const std::string&)>& progress) {
   LiveResult r;
   r.mode = opt.config.run.mode;
-  if (!is_known_mode(r.mode) || mode_uses_depth_dvl(r.mode))
-    throw InputError("live: mode must be viso, vio or sio, got '" + r.mode + "'");
-  if (opt.config.run.use_dvl) throw InputError("live: run.use_dvl: viso live has no DVL source yet");
+  if (!is_known_mode(r.mode)) throw InputError("live: mode must be viso, vio, sio or dr, got '" + r.mode + "'");
+  const bool use_depth = opt.config.run.use_depth || mode_uses_depth_dvl(r.mode);
+  const bool use_dvl = opt.config.run.use_dvl || mode_uses_depth_dvl(r.mode);
   const bool uses_camera = mode_uses_camera(r.mode), uses_sonar = mode_uses_sonar(r.mode);
   const bool replaying = !opt.replay.empty();
   if (!replaying) {
@@ -98,7 +102,11 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
     if (uses_sonar && !opt.sonar_in)
       throw InputError("live: --mode " + r.mode + " needs --sonar-in udp:IP:PORT (the Sonar 3D-15)");
     if (opt.rig.empty()) throw InputError("live: --rig DIR gives the live sensors' sensor.yaml files");
+    if (use_dvl && !opt.dvl_in)
+      throw InputError("live: " + std::string(mode_uses_depth_dvl(r.mode) ? "--mode dr" : "--sensors dvl") +
+                       " needs --dvl-in tcp:HOST[:PORT] (the DVL A50)");
   }
+  if (replaying && opt.dvl_in) throw InputError("live: --dvl-in is a live source; a replay reads dvl0 from its data");
   fs::create_directories(opt.out_dir);
 
   std::unique_ptr<live::ReplaySource> replay;
@@ -118,7 +126,8 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
     ro.reader.decode_threads = std::max(opt.config.run.decode_threads, 1);
     ro.reader.grey_images = !opt.config.run.build_map && opt.config.calib.sonar_extrinsic_known;
     ro.reader.grey_copies = !ro.reader.grey_images && uses_camera;
-    ro.reader.use_depth = opt.config.run.use_depth;
+    ro.reader.use_depth = use_depth;
+    ro.reader.use_dvl = use_dvl;
     auto on_event = [&](const Event& e) {
       std::lock_guard<std::mutex> l(events_mutex);
       if (++reader_events <= 20) r.warnings.push_back("replay: " + describe(e));
@@ -162,9 +171,9 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
 
   std::unique_ptr<live::Recorder> recorder;
   if (!opt.record_dir.empty()) {
-    recorder = std::make_unique<live::Recorder>(opt.record_dir, rig, replaying && !bag ? opt.replay : opt.rig,
-                                                uses_camera || config.run.build_map, uses_sonar,
-                                                !replaying || (config.run.use_depth && rig.depth0));
+    recorder = std::make_unique<live::Recorder>(
+        opt.record_dir, rig, replaying && !bag ? opt.replay : opt.rig, uses_camera || config.run.build_map, uses_sonar,
+        !replaying || (use_depth && rig.depth0), replaying ? use_dvl && rig.dvl0 : opt.dvl_in.has_value());
   }
   live::Runtime rt(sys, config.live);
   rt.set_recorder(recorder.get());
@@ -180,6 +189,7 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
     rt.expect(Sensor::Imu);
     if (uses_sonar) rt.expect(Sensor::Sonar);
     if (live_camera) rt.expect(Sensor::Stereo);
+    if (opt.dvl_in) rt.expect(Sensor::Dvl);
   }
   int64_t last_sent_ns = -1, first_sent_ns = -1;
   rt.set_pose_callback([&](const filter::PoseOutput& pose, int64_t arrival_ns) {
@@ -201,6 +211,7 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
   std::unique_ptr<live::MavlinkInputSource> imu_in;
   std::unique_ptr<live::SonarUdpSource> sonar_in;
   std::unique_ptr<live::CameraCapture> camera;
+  std::unique_ptr<live::DvlA50Source> dvl_in;
   std::atomic<bool> camera_started{false};
   bool camera_done = false;
   if (replaying) {
@@ -253,6 +264,8 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
       sp.sonar_ip = opt.sonar_ip;
       sonar_in = std::make_unique<live::SonarUdpSource>(sp, [&](SonarScan&& s) { rt.push_scan(std::move(s)); });
     }
+    if (opt.dvl_in)
+      dvl_in = std::make_unique<live::DvlA50Source>(*opt.dvl_in, [&](const DvlSample& d) { rt.push_dvl(d); });
   }
   // Progress from the main thread while the sources run.
   const double span_s = opt.max_seconds > 0 ? opt.max_seconds : 0.0;
@@ -292,6 +305,18 @@ LiveResult run_live(const LiveOptions& opt, const std::function<void(double, con
                   static_cast<unsigned long long>(c.datagrams), static_cast<unsigned long long>(c.frames),
                   static_cast<unsigned long long>(c.imu), c.imu_rate_hz, static_cast<unsigned long long>(c.pressure),
                   static_cast<unsigned long long>(c.imu_out_of_order), static_cast<unsigned long long>(c.clock_jumps)));
+  }
+  if (dvl_in) {
+    dvl_in->stop();
+    const live::DvlA50Counts c = dvl_in->counts();
+    if (!dvl_in->status().empty()) r.warnings.push_back("dvl-in: " + dvl_in->status());
+    r.warnings.push_back(
+        strprintf("dvl-in: %llu connections, %llu lines, %llu pings (%llu without bottom lock), "
+                  "%llu other reports, %llu bad lines, %llu clock jumps",
+                  static_cast<unsigned long long>(c.connects), static_cast<unsigned long long>(c.lines),
+                  static_cast<unsigned long long>(c.pings), static_cast<unsigned long long>(c.pings_invalid),
+                  static_cast<unsigned long long>(c.other), static_cast<unsigned long long>(c.bad),
+                  static_cast<unsigned long long>(c.clock_jumps)));
   }
   if (camera) {
     camera->stop();

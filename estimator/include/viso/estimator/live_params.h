@@ -15,6 +15,8 @@ struct RuntimeParams {
   int scan_queue = 8;
   int map_queue = 8;
   int pressure_queue = 64;
+  int dvl_queue = 16;
+  double dvl_max_wait_ms = 400.0;
   double source_timeout_ms = 1000.0;
 
   template <class V>
@@ -26,6 +28,9 @@ struct RuntimeParams {
     v("scan_queue", scan_queue, "sonar scans waiting (the oldest dropped beyond)");
     v("map_queue", map_queue, "map work waiting (new work dropped beyond)");
     v("pressure_queue", pressure_queue, "depth samples waiting (the oldest dropped beyond)");
+    v("dvl_queue", dvl_queue, "DVL pings waiting (the oldest dropped beyond)");
+    v("dvl_max_wait_ms", dvl_max_wait_ms,
+      "longest wait for a live DVL to pass a measurement's time (its reports come a ping's processing late) [ms]");
     v("source_timeout_ms", source_timeout_ms,
       "a camera or sonar silent this long (IMU time) is reported and no longer waited for [ms]");
   }

@@ -13,6 +13,7 @@
 //    the row is skipped, counted, and reported as an event (DataSkipped) with file:line;
 //  - a data.csv row whose image or scan file is missing or unreadable: skipped, counted, reported.
 #include <functional>
+#include <iosfwd>
 #include <map>
 #include <memory>
 #include <optional>
@@ -129,6 +130,10 @@ class DatasetReader {
   std::map<std::string, SensorCounts> counts_;
   std::unique_ptr<Decoder> decoder_;  // started on the first stereo frame; joined by ~DatasetReader
 };
+
+// dvl0/data.csv's header line and one row (9 significant digits), for every writer of the file.
+const char* dvl_csv_header();
+void write_dvl_row(std::ostream& out, const DvlSample& s);
 
 // Writes a sequence folder (used by the simulator). Files are streamed as they are added.
 class DatasetWriter {

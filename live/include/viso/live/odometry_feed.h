@@ -52,7 +52,8 @@ class OdometryConverter {
 };
 
 // The quality field from the health events: 100 while every sensor in use tracks; vision lost
-// or the camera silent -50, sonar lost or silent -30, sonar weak geometry -20 (until regained or the next good window);
+// or the camera silent -50, sonar lost or silent -30, sonar weak geometry -20 (until regained or the next good window),
+// the DVL's bottom lock lost -40;
 // 0 at the least while estimating; -1 after divergence (until a re-initialisation).
 class FeedQuality {
  public:
@@ -65,6 +66,7 @@ class FeedQuality {
   bool camera_, sonar_;
   bool vision_lost_ = false, sonar_lost_ = false, sonar_weak_ = false, diverged_ = false;
   bool camera_silent_ = false, sonar_silent_ = false;  // the source delivers nothing (a reset does not end that)
+  bool dvl_lost_ = false;                              // until DvlRegained (a reset does not end that)
 };
 
 // Wall-clock rate limiter of the stream: due(now) is true at most once per period; a late call

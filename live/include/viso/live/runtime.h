@@ -11,10 +11,13 @@
 //           dropped when the estimator reaches it. Each drop is counted.
 //   map     bounded (`map_queue`); work that finds it full is dropped and counted. The map never
 //           delays the estimator.
-//   pressure  (a depth sensor) a small bounded queue (`pressure_queue`, the oldest dropped);
-//           never waited for by the merge (it is a slow, low-latency stream): a sample behind
-//           the merge is dropped and counted.
-// Silence: a camera or sonar that has delivered nothing for `source_timeout_ms` of IMU time is
+//   pressure, DVL  (the navigation sensors) small bounded queues (`pressure_queue`,
+//           `dvl_queue`, the oldest dropped); a sample behind the merge is dropped and counted.
+//           The pressure is never waited for (a low-latency stream). A live DVL is (expect()):
+//           its report comes a ping's processing (0.1-0.2 s) after the time it is stamped at,
+//           so the merge waits up to `dvl_max_wait_ms` for it, and a frame or scan may wait that
+//           long on top of max_lag_ms. The IMU-rate pose never waits (it is the IMU thread's).
+// Silence: a camera, sonar or DVL that has delivered nothing for `source_timeout_ms` of IMU time is
 // reported (SensorSilent, then SensorResumed) and not waited for while silent.
 // Merge: the estimator takes the earliest waiting measurement once every other expected source
 // has delivered data at or after its time, or after it waited `max_wait_ms`; a measurement older
@@ -37,9 +40,9 @@
 namespace viso::live {
 
 struct RuntimeCounts {
-  uint64_t imu_in = 0, frames_in = 0, scans_in = 0, pressure_in = 0;  // pushed by the sources
-  uint64_t imu_fed = 0, frames_fed = 0, scans_fed = 0, pressure_fed = 0;
-  uint64_t pressure_dropped = 0;                                           // onto a full queue, or behind the merge
+  uint64_t imu_in = 0, frames_in = 0, scans_in = 0, pressure_in = 0, dvl_in = 0;  // pushed by the sources
+  uint64_t imu_fed = 0, frames_fed = 0, scans_fed = 0, pressure_fed = 0, dvl_fed = 0;
+  uint64_t pressure_dropped = 0, dvl_dropped = 0;                          // onto a full queue, or behind the merge
   uint64_t frames_dropped_queue = 0, scans_dropped_queue = 0;              // pushed onto a full queue
   uint64_t frames_dropped_lag = 0, scans_dropped_lag = 0;                  // over max_lag_ms
   uint64_t frames_dropped_late = 0, scans_dropped_late = 0, imu_late = 0;  // behind the merge
@@ -71,6 +74,7 @@ class Runtime {
   void push_frame(StereoFrame f);
   void push_scan(SonarScan s);
   void push_pressure(const PressureSample& p);
+  void push_dvl(const DvlSample& d);
   void source_done(Sensor s);  // the merge stops waiting for it
 
   // Processes what is queued, then stops the threads (also done by the destructor).
@@ -91,7 +95,7 @@ class Runtime {
     T m;
     int64_t arrival_ns;
   };
-  enum Src { kImu = 0, kFrame = 1, kScan = 2, kPressure = 3 };
+  enum Src { kImu = 0, kFrame = 1, kScan = 2, kPressure = 3, kDvl = 4, kSources = 5 };
   // A frame or a scan onto its bounded queue (the oldest dropped when full).
   template <class T>
   void push_bounded(std::deque<Item<T>>& q, T m, int cap, int src, uint64_t* in, uint64_t* dropped);
@@ -114,11 +118,12 @@ class Runtime {
   std::deque<Item<StereoFrame>> frames_;
   std::deque<Item<SonarScan>> scans_;
   std::deque<Item<PressureSample>> pressure_;
-  bool expected_[4] = {false, false, false, false};  // the pressure is never waited for
-  bool done_[4] = {false, false, false, false};
-  TimeNs latest_t_[4] = {-1, -1, -1, -1};
-  bool silent_[4] = {false, false, false, false};
-  TimeNs silent_since_[4] = {0, 0, 0, 0};  // the last data before a silence
+  std::deque<Item<DvlSample>> dvl_;
+  bool expected_[kSources] = {};  // the pressure is never waited for
+  bool done_[kSources] = {};
+  TimeNs latest_t_[kSources] = {-1, -1, -1, -1, -1};
+  bool silent_[kSources] = {};
+  TimeNs silent_since_[kSources] = {};  // the last data before a silence
   TimeNs first_imu_fed_t_ = -1;
   bool stop_ = false, finishing_ = false;
   std::atomic<bool> stalled_{false};

@@ -7,6 +7,7 @@
 
 #include "viso/core/timing.h"
 #include "viso/estimator/system_config.h"
+#include "viso/live/dvl_a50.h"
 #include "viso/live/runtime.h"
 #include "viso/live/udp.h"
 #include "viso/tools/bag_import.h"
@@ -20,6 +21,7 @@ struct LiveOptions {
   std::optional<live::UdpEndpoint> mavlink_in;  // the autopilot's IMU (and pressure) over MAVLink
   std::optional<live::UdpEndpoint> sonar_in;    // the Sonar 3D-15; host "224.0.0.96" joins the group
   std::string sonar_ip;                         // accept sonar datagrams only from this address
+  std::optional<live::DvlA50Params> dvl_in;     // the DVL A50's TCP JSON API (run.use_dvl)
   std::string imu_message = "HIGHRES_IMU";
   // The camera (live/camera_capture.h): a device, pipeline or video file; a second device for
   // cam1, or one side-by-side source; its latency; when a video file starts after the first IMU
