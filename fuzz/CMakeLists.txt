@@ -23,6 +23,12 @@ endfunction()
 
 viso_fuzz_target(fuzz_mavlink fuzz_mavlink.cpp ${ROOT}/live/src/mavlink.cpp ${ROOT}/live/src/mavlink_messages.cpp)
 viso_fuzz_target(fuzz_tlog fuzz_tlog.cpp ${ROOT}/live/src/tlog.cpp ${ROOT}/live/src/mavlink.cpp)
+# The DVL A50's JSON reports (nlohmann_json's parser as Debian ships it).
+find_package(nlohmann_json 3 REQUIRED)
+viso_fuzz_target(fuzz_dvl_a50 fuzz_dvl_a50.cpp ${ROOT}/live/src/dvl_a50.cpp ${ROOT}/live/src/clock_offset.cpp
+                 ${ROOT}/core/src/timing.cpp)
+target_include_directories(fuzz_dvl_a50 PRIVATE /usr/include/eigen3 /usr/include/opencv4)
+target_link_libraries(fuzz_dvl_a50 PRIVATE nlohmann_json::nlohmann_json)
 
 # The Range Image Protocol parser (sonar/): its protobuf code generated here with protoc.
 find_package(Protobuf REQUIRED)

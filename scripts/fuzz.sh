@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-30}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(fuzz_mavlink fuzz_tlog fuzz_rip fuzz_pcd fuzz_csv fuzz_sensor_yaml fuzz_bag_message)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(fuzz_mavlink fuzz_tlog fuzz_dvl_a50 fuzz_rip fuzz_pcd fuzz_csv fuzz_sensor_yaml fuzz_bag_message)
 command -v clang++ > /dev/null || { echo "fuzz: clang++ not found (apt-get install clang)" >&2; exit 1; }
 cmake -S fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo > /dev/null
 cmake --build build-fuzz -j"$(nproc 2>/dev/null || echo 2)"
