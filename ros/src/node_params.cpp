@@ -20,6 +20,7 @@ NodeParams read_params(const ros::NodeHandle& pnh) {
   pnh.param("cam1_topic", p.cam1_topic, p.cam1_topic);
   pnh.param("sonar_topic", p.sonar_topic, p.sonar_topic);
   pnh.param("pressure_topic", p.pressure_topic, p.pressure_topic);
+  pnh.param("dvl_topic", p.dvl_topic, p.dvl_topic);
   pnh.param("world_frame", p.world_frame, p.world_frame);
   pnh.param("body_frame", p.body_frame, p.body_frame);
   pnh.param("map_period_s", p.map_period_s, p.map_period_s);

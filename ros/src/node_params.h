@@ -14,7 +14,7 @@ struct NodeParams {
   std::string kalibr_camchain, kalibr_imu;
   double camera_rate_hz = 0.0;
   std::string imu_topic = "/imu0", cam0_topic = "/cam0/image_raw", cam1_topic = "/cam1/image_raw",
-              sonar_topic = "/sonar0/points", pressure_topic = "/depth0/pressure";
+              sonar_topic = "/sonar0/points", pressure_topic = "/depth0/pressure", dvl_topic = "/dvl0/twist";
   std::string world_frame = "odom", body_frame = "base_link";
   double map_period_s = 2.0, path_period_s = 1.0, max_pair_offset_s = 0.005;
   int path_max_poses = 10000;

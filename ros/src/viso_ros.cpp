@@ -3,16 +3,18 @@
 // live`); every subscribed message's bytes go through the checked decoder of bags
 // (viso/tools/bag_messages.h) before anything is deserialised.
 //
-//   viso_ros _rig:=DIR [_config:=FILE] [_mode:=viso|vio|sio] [_out_dir:=DIR]
+//   viso_ros _rig:=DIR [_config:=FILE] [_mode:=viso|vio|sio|dr] [_out_dir:=DIR]
 //
 // Subscribes (private parameters name them): ~imu_topic sensor_msgs/Imu; ~cam0_topic and
 // ~cam1_topic sensor_msgs/Image or CompressedImage, paired by stamp; ~sonar_topic
 // sensor_msgs/PointCloud2 in the sonar's frame; ~pressure_topic sensor_msgs/FluidPressure (with
-// run.use_depth, the depth sensor of ~rig's depth0/sensor.yaml). Publishes: odometry (nav_msgs/Odometry at IMU
-// rate), /tf (world -> body at IMU rate; body -> cam0 and body -> sonar0 as estimated, at each
-// update), path (nav_msgs/Path), map_cloud (sensor_msgs/PointCloud2, latched, every
-// ~map_period_s), /diagnostics (the health events). ~save_map (std_srvs/Trigger) writes map.ot and
-// the PLY files into ~out_dir, as shutdown does with the trajectories.
+// run.use_depth, the depth sensor of ~rig's depth0/sensor.yaml); ~dvl_topic
+// geometry_msgs/TwistWithCovarianceStamped (with run.use_dvl, the DVL's velocity in the frame of
+// ~rig's dvl0/sensor.yaml; the merge waits for its late stamps as for viso live's DVL). Publishes: odometry
+// (nav_msgs/Odometry at IMU rate), /tf (world -> body at IMU rate; body -> cam0 and body -> sonar0 as estimated, at
+// each update), path (nav_msgs/Path), map_cloud (sensor_msgs/PointCloud2, latched, every ~map_period_s), /diagnostics
+// (the health events). ~save_map (std_srvs/Trigger) writes map.ot and the PLY files into ~out_dir, as shutdown does
+// with the trajectories.
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 
@@ -59,9 +61,10 @@ class Node {
         rig_(read_rig(p)),
         pairer_(static_cast<TimeNs>(std::llround(p.max_pair_offset_s * 1e9))) {
     if (!p_.mode.empty()) config_.run.mode = p_.mode;
-    if (!is_known_mode(config_.run.mode) || mode_uses_depth_dvl(config_.run.mode))
-      throw InputError("viso_ros: ~mode must be viso, vio or sio, got '" + config_.run.mode + "'");
-    if (config_.run.use_dvl) throw InputError("viso_ros: run.use_dvl: the node subscribes no DVL yet");
+    if (!is_known_mode(config_.run.mode))
+      throw InputError("viso_ros: ~mode must be viso, vio, sio or dr, got '" + config_.run.mode + "'");
+    use_depth_ = config_.run.use_depth || mode_uses_depth_dvl(config_.run.mode);
+    use_dvl_ = config_.run.use_dvl || mode_uses_depth_dvl(config_.run.mode);
     uses_camera_ = mode_uses_camera(config_.run.mode);
     uses_sonar_ = mode_uses_sonar(config_.run.mode);
     if (uses_camera_ && (!rig_.cam0 || !rig_.cam1))
@@ -93,6 +96,7 @@ class Node {
     rt_->expect(Sensor::Imu);
     if (uses_camera_) rt_->expect(Sensor::Stereo);
     if (uses_sonar_) rt_->expect(Sensor::Sonar);
+    if (use_dvl_) rt_->expect(Sensor::Dvl);
     rt_->set_pose_callback([this](const filter::PoseOutput& pose, int64_t) { on_imu_pose(pose); });
     rt_->start();
 
@@ -100,7 +104,8 @@ class Node {
     ros::NodeHandle imu_nh(nh);
     imu_nh.setCallbackQueue(&imu_queue_);
     subs_.push_back(subscribe(imu_nh, p_.imu_topic, 2000));
-    if (config_.run.use_depth) subs_.push_back(subscribe(imu_nh, p_.pressure_topic, 200));  // slow, cheap
+    if (use_depth_) subs_.push_back(subscribe(imu_nh, p_.pressure_topic, 200));  // slow, cheap
+    if (use_dvl_) subs_.push_back(subscribe(imu_nh, p_.dvl_topic, 100));
     if (uses_camera_) {
       subs_.push_back(subscribe(nh, p_.cam0_topic, 50));
       subs_.push_back(subscribe(nh, p_.cam1_topic, 50));
@@ -167,6 +172,8 @@ class Node {
                    {"scans_dropped", c.scans_dropped_lag + c.scans_dropped_queue + c.scans_dropped_late},
                    {"pressure_in", c.pressure_in},
                    {"pressure_dropped", c.pressure_dropped},
+                   {"dvl_in", c.dvl_in},
+                   {"dvl_dropped", c.dvl_dropped},
                    {"imu_late", c.imu_late},
                    {"imu_poses", c.imu_poses},
                    {"map_done", c.map_done},
@@ -201,11 +208,13 @@ class Node {
     const auto type = header.find("type");
     const std::optional<bag::MessageKind> kind = type == header.end() ? std::nullopt : bag::kind_of(type->second);
     const bool is_imu = topic == p_.imu_topic, is_sonar = topic == p_.sonar_topic;
-    const bool is_pressure = config_.run.use_depth && topic == p_.pressure_topic;
+    const bool is_pressure = use_depth_ && topic == p_.pressure_topic;
+    const bool is_dvl = use_dvl_ && topic == p_.dvl_topic;
     const bool right_kind =
         kind && (is_imu        ? *kind == bag::MessageKind::Imu
                  : is_sonar    ? *kind == bag::MessageKind::PointCloud2
                  : is_pressure ? *kind == bag::MessageKind::FluidPressure
+                 : is_dvl      ? *kind == bag::MessageKind::Twist
                                : *kind == bag::MessageKind::Image || *kind == bag::MessageKind::CompressedImage);
     if (!right_kind) {
       if (k->wrong_type++ == 0)
@@ -242,6 +251,8 @@ class Node {
       rt_->push_imu(d.imu);
     } else if (is_pressure) {
       rt_->push_pressure(d.pressure);
+    } else if (is_dvl) {
+      rt_->push_dvl(d.dvl);
     } else if (is_sonar) {
       d.scan.t_ns = d.header_stamp_ns;
       d.scan.source = topic;
@@ -336,7 +347,7 @@ class Node {
   NodeParams p_;
   SystemConfig config_;
   RigCalibration rig_;
-  bool uses_camera_ = true, uses_sonar_ = true;
+  bool uses_camera_ = true, uses_sonar_ = true, use_depth_ = false, use_dvl_ = false;
   double gyro_rate_variance_ = 0.0;
   std::unique_ptr<System> sys_;
   std::unique_ptr<TumWriter> traj_, traj_imu_;

@@ -88,8 +88,10 @@ struct DvlRun {
 // IMU and DVL on the tank's loop; the filter initialises from the still start, then takes every
 // ping. The instrument is misaligned (1.5 deg in yaw, 0.5 in pitch) and scales every beam by
 // 1.004; sensor.yaml knows neither. fish_beam >= 0 adds 0.4 m/s to that beam from 15 to 18 s;
-// lost_from_s > 0 makes the pings invalid for 3 s from then.
-DvlRun run_dvl(std::uint64_t seed, int fish_beam = -1, double lost_from_s = -1) {
+// lost_from_s > 0 makes the pings invalid for 3 s from then. velocity_only drops the beams, as a
+// ROS twist does: v_D alone, its sigma the largest axis sigma of the beams' least squares (what
+// import-bag takes from a twist's covariance).
+DvlRun run_dvl(std::uint64_t seed, int fish_beam = -1, double lost_from_s = -1, bool velocity_only = false) {
   sim::SimConfig c;
   c.duration_s = 40.0;
   c.dvl.enabled = true;
@@ -104,6 +106,17 @@ DvlRun run_dvl(std::uint64_t seed, int fish_beam = -1, double lost_from_s = -1) 
     if (fish_beam >= 0 && t > 15.0 && t < 18.0 && p.beams[fish_beam].valid) p.beams[fish_beam].velocity_mps += 0.4;
     if (lost_from_s > 0 && t > lost_from_s && t < lost_from_s + 3.0) {
       p.valid = false;
+      for (DvlBeam& b : p.beams) b = DvlBeam{};
+    }
+    if (velocity_only && p.valid) {
+      Mat3 AtA = Mat3::Zero();
+      for (int i = 0; i < 4; ++i)
+        if (p.beams[static_cast<size_t>(i)].valid) {
+          const Vec3 d = dvl_beam_direction_D(i, c.dvl.beam_angle_deg);
+          AtA += d * d.transpose();
+        }
+      p.fom_mps = c.dvl.beam_sigma_m_s * std::sqrt(AtA.inverse().diagonal().maxCoeff());
+      p.has_beams = false;
       for (DvlBeam& b : p.beams) b = DvlBeam{};
     }
   }
@@ -181,6 +194,21 @@ TEST_CASE("DVL updates hold the velocity within its sigma and calibrate the inst
   // accelerometer.
   CHECK(r.pos_err_end_m < 0.01 * r.path_m);
   CHECK(r.beams_gated < r.updates / 20);
+}
+
+TEST_CASE("DVL velocity-only pings (a ROS twist) hold the velocity within its sigma, as the beams do",
+          "[filter][dvl]") {
+  const DvlRun v = run_dvl(34, -1, -1, true);
+  const DvlRun b = run_dvl(34);  // the same pings with their beams
+  REQUIRE(v.updates > 400);
+  const double share_v = share_within(v.vel_err_nsigma, 3.0), share_b = share_within(b.vel_err_nsigma, 3.0);
+  INFO("velocity within 3 sigma: " << share_v << " (beams " << share_b << "); position error at the end "
+                                   << v.pos_err_end_m << " m (beams " << b.pos_err_end_m << ") over " << v.path_m
+                                   << " m; rotation NEES " << v.rot_nees);
+  CHECK(share_v > 0.95);
+  CHECK(v.rot_nees < 16.27);
+  // The drift is the heading's and the misalignment's, the same with or without the beams.
+  CHECK(v.pos_err_end_m < 1.2 * b.pos_err_end_m + 0.01);
 }
 
 TEST_CASE("DVL: a beam that sees a fish is refused and reported, the estimate unharmed", "[filter][dvl]") {

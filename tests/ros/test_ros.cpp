@@ -33,6 +33,7 @@
 #include "viso/sim/presets.h"
 #include "viso/sim/simulate.h"
 #include "viso/tools/bag_export.h"
+#include "viso/tools/bag_import.h"
 #include "viso/tools/bag_messages.h"
 #include "viso/tools/eval_report.h"
 #include "viso/tools/run.h"
@@ -234,7 +235,7 @@ TEST_CASE("ros node: the rig from ~rig, Kalibr's files, or both", "[ros]") {
   CHECK(ros_node::read_rig(p).cam0->T_BS.p.x() == Approx(9.0));
 }
 
-TEST_CASE("ros node on a real rosmaster: a simulated VISO bag played in real time gives viso run's trajectory",
+TEST_CASE("ros node on a real rosmaster: a VISO bag with depth and DVL played in real time gives viso run's trajectory",
           "[ros][integration]") {
   const fs::path dir = viso_test::process_temp_dir() / "ros_node";
   fs::remove_all(dir);
@@ -243,6 +244,7 @@ TEST_CASE("ros node on a real rosmaster: a simulated VISO bag played in real tim
   c.duration_s = 8.0;
   c.seed = 3;
   c.depth.enabled = true;  // the depth sensor too, on /depth0/pressure
+  c.dvl.enabled = true;    // and the DVL, on /dvl0/twist
   const std::string seq = (dir / "seq").string();
   sim::simulate_sequence(c, seq);
   // Queues and waits that a loaded machine cannot overrun: the comparison is of what the node
@@ -250,22 +252,33 @@ TEST_CASE("ros node on a real rosmaster: a simulated VISO bag played in real tim
   const std::string config = (dir / "config.yaml").string();
   {
     std::ofstream f(config);
-    f << "run:\n  use_depth: true\n"
+    f << "run:\n  use_depth: true\n  use_dvl: true\n"
       << "live:\n  max_wait_ms: 1000\n  max_lag_ms: 5000\n  frame_queue: 100\n  scan_queue: 100\n  map_queue: 100\n";
   }
+  BagExportOptions eo;
+  eo.seq_dir = seq;
+  eo.bag_path = (dir / "rec.bag").string();
+  eo.compressed_images = true;  // PNG: the node's CompressedImage path, and a smaller bag
+  export_bag(eo);
+  // viso run on the bag imported back: what the node is given (a twist carries the DVL's
+  // velocity, not its beams), with the simulation's ground truth beside it.
+  BagImportOptions io;
+  io.bag_path = eo.bag_path;
+  io.out_dir = (dir / "imported").string();
+  io.calib_dir = seq;
+  REQUIRE(import_bag(io).missing_sensor_yaml.empty());
+  fs::copy(seq + "/mav0/state_groundtruth_estimate0", io.out_dir + "/mav0/state_groundtruth_estimate0");
   RunOptions ro;
-  ro.sequence = seq;
+  ro.sequence = io.out_dir;
   ro.out_dir = (dir / "run").string();
   ro.config = load_system_config(config);
   ro.plots = false;
   ro.write_map = false;
   const RunResult offline = run_sequence(ro);
   REQUIRE(offline.accuracy);
-  BagExportOptions eo;
-  eo.seq_dir = seq;
-  eo.bag_path = (dir / "rec.bag").string();
-  eo.compressed_images = true;  // PNG: the node's CompressedImage path, and a smaller bag
-  export_bag(eo);
+  const nlohmann::json run_rep = nlohmann::json::parse(read_text(ro.out_dir + "/report.json"));
+  const long long pings = run_rep["counts"]["dvl_pings"].get<long long>();
+  CHECK(run_rep["counts"]["dvl_updates"].get<long long>() > 50);
 
   const int port = free_tcp_port();
   const std::string master = "http://127.0.0.1:" + std::to_string(port);
@@ -333,9 +346,14 @@ TEST_CASE("ros node on a real rosmaster: a simulated VISO bag played in real tim
   CHECK(rep["counts"]["scans_dropped"] == 0);
   CHECK(rep["counts"]["pressure_in"] == 400);
   CHECK(rep["counts"]["pressure_dropped"] == 0);
+  // Every ping the bag holds reached the runtime (viso run's count stops at the last one the IMU
+  // passed).
+  CHECK(rep["counts"]["dvl_in"] == rep["topics"]["/dvl0/twist"]["messages"]);
+  CHECK(rep["counts"]["dvl_in"].get<long long>() >= pings);
+  CHECK(rep["counts"]["dvl_dropped"] == 0);
   CHECK(rep["topics"]["/cam0/image_raw/compressed"]["undecodable"] == 0);
-  // The node's update-rate trajectory is viso run's: the runtime's merge puts the four topics'
-  // messages, arriving over four connections, back in stamp order (none was later than
+  // The node's update-rate trajectory is viso run's: the runtime's merge puts the five topics'
+  // messages, arriving over five connections, back in stamp order (none was later than
   // max_wait_ms), and every message's bytes are the bag's.
   const Trajectory node_traj = read_tum(out + "/trajectory.txt");
   const Trajectory run_traj = read_tum(ro.out_dir + "/trajectory.txt");

@@ -16,6 +16,7 @@
 #include "viso/tools/bag_import.h"
 
 #ifdef VISO_HAVE_ROSBAG
+#include <geometry_msgs/TwistWithCovarianceStamped.h>
 #include <rosbag/bag.h>
 #include <sensor_msgs/FluidPressure.h>
 #include <sensor_msgs/Image.h>
@@ -496,6 +497,85 @@ TEST_CASE("import-bag: FluidPressure to depth0, a gauge or millibar pressure ref
   CHECK(a == "1000000000,111325.25,0");
   CHECK(b == "1020000000,111330.5,0");
   CHECK(c == "1100000000,111340,0");
+}
+
+TEST_CASE("import-bag: a DVL's TwistWithCovarianceStamped to velocity-only dvl0 pings, bad ones named",
+          "[tools][bag][dvl]") {
+  const fs::path dir = viso_test::process_temp_dir() / "bag_dvl";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "calib" / "dvl0");
+  fs::create_directories(dir / "calib" / "imu0");
+  std::ofstream(dir / "calib" / "imu0" / "sensor.yaml")
+      << "sensor_type: imu\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n"
+         "rate_hz: 200\ngyroscope_noise_density: 1e-4\ngyroscope_random_walk: 1e-5\n"
+         "accelerometer_noise_density: 1e-3\naccelerometer_random_walk: 1e-4\n";
+  std::ofstream(dir / "calib" / "dvl0" / "sensor.yaml")
+      << "%YAML:1.0\nsensor_type: dvl\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1, 0, 0, 0.05, 0, -1, 0, 0, 0, 0, -1, "
+         "-0.16, 0, 0, 0, 1]\nrate_hz: 8\nbeam_sigma_m_s: 0.01\n";
+  const std::string bag_path = (dir / "dvl.bag").string();
+  {
+    rosbag::Bag bag(bag_path, rosbag::bagmode::Write);
+    for (int k = 0; k < 40; ++k) {
+      const TimeNs t = 1000000000LL + 5000000LL * k;
+      sensor_msgs::Imu imu;
+      imu.header.stamp = ros_time(t);
+      imu.linear_acceleration.z = 9.81;
+      imu.angular_velocity.z = 0.001 * k;
+      bag.write("/imu", ros_time(t), imu);
+    }
+    // 0: good, sigma 2 cm/s on its worst axis; 1: no bottom lock (covariance[0] = -1); 2: NaN;
+    // 3: 25 m/s; 4: good without a covariance (fom 0: the filter's floor applies).
+    const double vx[5] = {0.25, 0.0, std::nan(""), 25.0, -0.125};
+    for (int k = 0; k < 5; ++k) {
+      geometry_msgs::TwistWithCovarianceStamped m;
+      m.header.stamp = ros_time(1000000000LL + 40000000LL * k);
+      m.header.frame_id = "dvl_link";
+      m.twist.twist.linear.x = vx[k];
+      m.twist.twist.linear.y = -0.03125;
+      m.twist.twist.linear.z = 0.0078125;
+      if (k == 0) m.twist.covariance[0] = 1e-4, m.twist.covariance[7] = 4e-4, m.twist.covariance[14] = 1e-5;
+      if (k == 1) m.twist.covariance[0] = -1.0;
+      bag.write("/dvl/twist", ros_time(1000000000LL + 40000000LL * k), m);
+    }
+  }
+  BagImportOptions o;
+  o.bag_path = bag_path;
+  o.out_dir = (dir / "seq").string();
+  o.calib_dir = (dir / "calib").string();
+  const BagImportResult r = import_bag(o);
+  std::string all;
+  for (const auto& w : r.warnings) all += w + "\n";
+  INFO(all);
+  const BagTopicCount* dvl = nullptr;
+  for (const auto& t : r.topics)
+    if (t.sensor == "dvl0") dvl = &t;
+  REQUIRE(dvl);
+  CHECK(dvl->topic == "/dvl/twist");
+  CHECK(dvl->messages == 5);
+  CHECK(dvl->written == 3);
+  CHECK(dvl->skipped == 2);
+  CHECK(all.find("message 2: twist linear velocity not finite or over 20 m/s") != std::string::npos);
+  CHECK(all.find("message 3: twist linear velocity") != std::string::npos);
+  // The folder reads back: velocity-only pings, the one without bottom lock invalid.
+  DatasetReaderOptions ro;
+  ro.use_dvl = true;
+  DatasetReader reader(o.out_dir, ro);
+  std::vector<DvlSample> pings;
+  Measurement m;
+  while (reader.next(&m))
+    if (const auto* d = std::get_if<DvlSample>(&m)) pings.push_back(*d);
+  REQUIRE(pings.size() == 3);
+  CHECK(pings[0].valid);
+  CHECK_FALSE(pings[0].has_beams);
+  CHECK(pings[0].v_D_mps == Vec3(0.25, -0.03125, 0.0078125));
+  CHECK(pings[0].fom_mps == Approx(0.02));
+  CHECK(pings[0].t_ns == 1000000000LL);
+  CHECK_FALSE(pings[1].valid);
+  CHECK(pings[2].valid);
+  CHECK_FALSE(pings[2].has_beams);
+  CHECK(pings[2].v_D_mps.x() == -0.125);
+  CHECK(pings[2].fom_mps == 0.0);
+  CHECK(pings[2].t_ns == 1160000000LL);
 }
 
 #endif

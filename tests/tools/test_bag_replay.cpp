@@ -207,7 +207,7 @@ TEST_CASE("viso live --replay REC.bag: a VISO sequence as a bag gives viso run's
   CHECK_THROWS_WITH(run_live(lo, nullptr), Catch::Contains("holds no calibration"));
 }
 
-TEST_CASE("export-bag then import-bag gives the sequence back: pixels, IMU and scans to the last digit",
+TEST_CASE("export-bag then import-bag gives the sequence back: pixels, IMU, scans and DVL velocities to the last digit",
           "[tools][bag][integration]") {
   const fs::path dir = viso_test::process_temp_dir() / "bag_roundtrip";
   fs::remove_all(dir);
@@ -238,6 +238,7 @@ TEST_CASE("export-bag then import-bag gives the sequence back: pixels, IMU and s
   auto read_all = [](const std::string& folder) {
     DatasetReaderOptions ro;
     ro.use_depth = true;
+    ro.use_dvl = true;
     DatasetReader reader(folder, ro);
     std::vector<Measurement> out;
     Measurement m;
@@ -262,8 +263,9 @@ TEST_CASE("export-bag then import-bag gives the sequence back: pixels, IMU and s
     CHECK(ir.missing_sensor_yaml.empty());
     const std::vector<Measurement> out = read_all(io.out_dir);
     REQUIRE(out.size() == in.size());
-    CHECK(er.imu + er.stereo_frames + er.scans + er.pressure == static_cast<long long>(in.size()));
+    CHECK(er.imu + er.stereo_frames + er.scans + er.pressure + er.dvl == static_cast<long long>(in.size()));
     CHECK(er.pressure == 50);
+    CHECK(er.dvl > 10);  // the simulator's DVL, 1.5 s at 10-15 Hz
     long long differ = 0;
     for (std::size_t i = 0; i < in.size(); ++i) {
       REQUIRE(in[i].index() == out[i].index());
@@ -278,6 +280,12 @@ TEST_CASE("export-bag then import-bag gives the sequence back: pixels, IMU and s
       } else if (const auto* p = std::get_if<PressureSample>(&in[i])) {
         const auto& q = std::get<PressureSample>(out[i]);
         differ += p->pressure_pa != q.pressure_pa || q.temperature_degc != 0.0;  // FluidPressure has no temperature
+      } else if (const auto* d = std::get_if<DvlSample>(&in[i])) {
+        // A twist holds v_D and its sigma: the pings come back velocity-only, the beams and the
+        // altitude left behind.
+        const auto& e = std::get<DvlSample>(out[i]);
+        differ +=
+            d->valid != e.valid || (d->valid && (e.has_beams || d->v_D_mps != e.v_D_mps || d->fom_mps != e.fom_mps));
       } else {
         const auto& a = std::get<SonarScan>(in[i]);
         const auto& b = std::get<SonarScan>(out[i]);

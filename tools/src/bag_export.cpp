@@ -3,6 +3,7 @@
 #include "viso/core/errors.h"
 
 #ifdef VISO_HAVE_ROSBAG
+#include <geometry_msgs/TwistWithCovarianceStamped.h>
 #include <rosbag/bag.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/FluidPressure.h>
@@ -53,6 +54,7 @@ sensor_msgs::Image raw_image(const cv::Mat& im, const ros::Time& t, const char* 
 BagExportResult export_bag(const BagExportOptions& o, const std::function<void(double)>& progress) {
   DatasetReaderOptions ro;
   ro.use_depth = true;
+  ro.use_dvl = true;
   DatasetReader reader(o.seq_dir, ro);
   rosbag::Bag bag;
   try {
@@ -134,6 +136,21 @@ BagExportResult export_bag(const BagExportOptions& o, const std::function<void(d
       m.variance = sigma * sigma;
       bag.write("/depth0/pressure", t, m);
       ++res.pressure;
+    } else if (const auto* d = std::get_if<DvlSample>(&meas)) {
+      geometry_msgs::TwistWithCovarianceStamped m;
+      m.header.stamp = t;
+      m.header.frame_id = "dvl0";
+      m.twist.covariance[21] = -1.0;  // no angular velocity
+      if (d->valid) {
+        m.twist.twist.linear.x = d->v_D_mps.x(), m.twist.twist.linear.y = d->v_D_mps.y();
+        m.twist.twist.linear.z = d->v_D_mps.z();
+        const double sigma = d->fom_mps > 0.0 ? d->fom_mps : reader.rig().dvl0->dvl->beam_sigma_m_s;
+        for (int k = 0; k < 3; ++k) m.twist.covariance[static_cast<std::size_t>(7 * k)] = sigma * sigma;
+      } else {
+        m.twist.covariance[0] = -1.0;  // no velocity: no bottom lock
+      }
+      bag.write("/dvl0/twist", t, m);
+      ++res.dvl;
     }
   }
   bag.close();

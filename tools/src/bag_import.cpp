@@ -20,6 +20,7 @@
 
 #include "bag_read.h"
 #include "viso/core/messages.h"
+#include "viso/io/dataset.h"
 #include "viso/io/kalibr.h"
 #include "viso/io/pcd.h"
 #include "viso/io/sensor_yaml.h"
@@ -51,6 +52,7 @@ constexpr const char* kImage = "sensor_msgs/Image";
 constexpr const char* kCompressed = "sensor_msgs/CompressedImage";
 constexpr const char* kCloud = "sensor_msgs/PointCloud2";
 constexpr const char* kPressure = "sensor_msgs/FluidPressure";
+constexpr const char* kTwist = "geometry_msgs/TwistWithCovarianceStamped";
 constexpr int kNamedSkips = 20;  // skipped messages named one by one in the warnings
 
 TimeNs to_ns(const ros::Time& t) { return static_cast<TimeNs>(t.sec) * 1000000000LL + static_cast<TimeNs>(t.nsec); }
@@ -216,6 +218,7 @@ BagTopicChoice choose_bag_topics(const std::string& bag_path, const std::map<std
   const std::string imu_topic = split ? std::string() : pick_topic(bag_path, types, o.imu_topic, {kImu}, "--imu");
   const std::string sonar_topic = pick_topic(bag_path, types, o.sonar_topic, {kCloud}, "--sonar");
   c.depth = pick_topic(bag_path, types, o.depth_topic, {kPressure}, "--depth");
+  c.dvl = pick_topic(bag_path, types, o.dvl_topic, {kTwist}, "--dvl");
   std::string cam0 = o.cam0_topic, cam1 = o.cam1_topic;
   for (const std::string* t : {&cam0, &cam1})
     if (!t->empty()) pick_topic(bag_path, types, *t, {kImage, kCompressed}, "--cam0");
@@ -268,9 +271,10 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
   add_topic("cam1", cam1);
   add_topic("sonar0", sonar_topic);
   add_topic("depth0", topics.depth);
+  add_topic("dvl0", topics.dvl);
 
   const fs::path mav = fs::path(o.out_dir) / "mav0";
-  std::ofstream imu_csv, cam_csv[2], sonar_csv, depth_csv;
+  std::ofstream imu_csv, cam_csv[2], sonar_csv, depth_csv, dvl_csv;
   auto open_csv = [&](std::ofstream& f, const fs::path& dir, const char* header) {
     fs::create_directories(dir);
     f.open(dir / "data.csv");
@@ -292,6 +296,12 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
   if (!topics.depth.empty()) {
     open_csv(depth_csv, mav / "depth0", "#timestamp [ns],pressure [Pa],temperature [degC]");
     res.notes.push_back(topics.depth + ": sensor_msgs/FluidPressure carries no temperature: depth0's is written as 0");
+  }
+  if (!topics.dvl.empty()) {
+    open_csv(dvl_csv, mav / "dvl0", dvl_csv_header());
+    res.notes.push_back(topics.dvl +
+                        ": a twist carries no beams or altitude: dvl0's pings are velocity-only, their "
+                        "sigma the covariance's (the frame must be the DVL's, as dvl0's T_BS)");
   }
 
   int named_skips = 0;
@@ -385,6 +395,10 @@ BagImportResult import_bag(const BagImportOptions& o, const std::function<void(d
       }
     } else if (c.sensor == "depth0") {
       depth_csv << t << ',' << d.pressure.pressure_pa << ",0\n";
+      ++c.written;
+    } else if (c.sensor == "dvl0") {
+      d.dvl.t_ns = t;
+      write_dvl_row(dvl_csv, d.dvl);
       ++c.written;
     } else {
       d.scan.t_ns = t;

@@ -2,6 +2,7 @@
 
 #ifdef VISO_HAVE_ROSBAG
 
+#include <geometry_msgs/TwistWithCovarianceStamped.h>
 #include <ros/serialization.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/FluidPressure.h>
@@ -9,6 +10,7 @@
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
@@ -64,7 +66,8 @@ bool layout_fits(MessageKind kind, const std::uint8_t* d, std::size_t n) {
         if (!(l.bytes() && l.skip(4 + 1 + 4))) return false;  // name, offset, datatype, count
       return l.skip(1 + 4 + 4) && l.bytes() && l.skip(1);
     }
-    case MessageKind::FluidPressure: return l.header() && l.skip(8 + 8);  // fluid_pressure, variance
+    case MessageKind::FluidPressure: return l.header() && l.skip(8 + 8);              // fluid_pressure, variance
+    case MessageKind::Twist: return l.header() && l.skip(std::size_t{8} * (6 + 36));  // twist, covariance
   }
   return false;
 }
@@ -338,6 +341,7 @@ std::optional<MessageKind> kind_of(const std::string& datatype) {
   if (datatype == "sensor_msgs/CompressedImage") return MessageKind::CompressedImage;
   if (datatype == "sensor_msgs/PointCloud2") return MessageKind::PointCloud2;
   if (datatype == "sensor_msgs/FluidPressure") return MessageKind::FluidPressure;
+  if (datatype == "geometry_msgs/TwistWithCovarianceStamped") return MessageKind::Twist;
   return std::nullopt;
 }
 
@@ -393,6 +397,27 @@ bool decode_message(MessageKind kind, const std::uint8_t* data, std::size_t n, D
         *why = "fluid_pressure " + std::to_string(m.fluid_pressure) +
                " is not an absolute pressure in Pa (2e4-1e8; ROS's unit is the pascal)";
         return false;
+      }
+      return true;
+    }
+    case MessageKind::Twist: {
+      geometry_msgs::TwistWithCovarianceStamped m;
+      if (!deserialize(data, n, &m, why)) return false;
+      out->header_stamp_ns = to_ns(m.header.stamp);
+      DvlSample& d = out->dvl;
+      d = DvlSample{};
+      d.t_ns = out->header_stamp_ns;
+      const auto& v = m.twist.twist.linear;
+      const auto& c = m.twist.covariance;
+      d.valid = c[0] != -1.0;
+      if (d.valid) {
+        d.v_D_mps = Vec3(v.x, v.y, v.z);
+        if (!d.v_D_mps.allFinite() || d.v_D_mps.norm() > 20.0) {
+          *why = "twist linear velocity not finite or over 20 m/s";
+          return false;
+        }
+        const double var = std::max({c[0], c[7], c[14]});
+        if (std::isfinite(var) && var > 0.0 && c[0] >= 0.0 && c[7] >= 0.0 && c[14] >= 0.0) d.fom_mps = std::sqrt(var);
       }
       return true;
     }

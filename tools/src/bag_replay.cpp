@@ -51,6 +51,8 @@ class BagReplay : public live::ReplaySource {
                        "bag first (viso import-bag merges them) and replay the folder");
     if (!opt_.use_cameras) topics_.cam0.clear(), topics_.cam1.clear();
     if (!opt_.use_sonar) topics_.sonar.clear();
+    if (!opt_.reader.use_depth) topics_.depth.clear();
+    if (!opt_.reader.use_dvl) topics_.dvl.clear();
     auto need = [&](const std::string& topic, bool have, const char* sensor) {
       if (!topic.empty() && !have)
         throw InputError(o_.bag_path + ": " + topic + " needs the rig's " + sensor +
@@ -59,7 +61,10 @@ class BagReplay : public live::ReplaySource {
     need(topics_.cam0, rig_.cam0.has_value(), "cam0");
     need(topics_.cam1, rig_.cam1.has_value(), "cam1");
     need(topics_.sonar, rig_.sonar0.has_value(), "sonar0");
-    for (const std::string* t : {&topics_.imu, &topics_.cam0, &topics_.cam1, &topics_.sonar})
+    need(topics_.depth, rig_.depth0.has_value(), "depth0");
+    need(topics_.dvl, rig_.dvl0.has_value(), "dvl0");
+    for (const std::string* t :
+         {&topics_.imu, &topics_.cam0, &topics_.cam1, &topics_.sonar, &topics_.depth, &topics_.dvl})
       if (!t->empty()) kinds_[*t] = *bag::kind_of(types[*t]);
     sensors_.push_back(Sensor::Imu);
     if (!topics_.cam0.empty()) sensors_.push_back(Sensor::Stereo);
@@ -144,6 +149,12 @@ class BagReplay : public live::ReplaySource {
       if (topic == topics_.imu) {
         d.imu.t_ns = t;
         if (pace(t)) rt.push_imu(d.imu);
+      } else if (topic == topics_.depth) {  // with the IMU: neither is waited for apart
+        d.pressure.t_ns = t;
+        if (pace(t)) rt.push_pressure(d.pressure);
+      } else if (topic == topics_.dvl) {
+        d.dvl.t_ns = t;
+        if (pace(t)) rt.push_dvl(d.dvl);
       } else if (topic == topics_.sonar) {
         d.scan.t_ns = t;
         d.scan.source = topic;

@@ -17,7 +17,8 @@ namespace viso::cli {
 void register_import(CLI::App& app, ExitCode& rc) {
   auto* cmd = app.add_subcommand(
       "import-bag",
-      "Convert a ROS 1 bag (Imu, Image / CompressedImage, PointCloud2, FluidPressure) to a EuRoC sequence folder");
+      "Convert a ROS 1 bag (Imu, Image / CompressedImage, PointCloud2, FluidPressure, TwistWithCovarianceStamped) to a "
+      "EuRoC sequence folder");
   auto o = std::make_shared<BagImportOptions>();
   cmd->add_option("bag", o->bag_path, "the .bag file")->required();
   cmd->add_option("--out", o->out_dir, "sequence folder to write")->required();
@@ -31,6 +32,8 @@ void register_import(CLI::App& app, ExitCode& rc) {
                   "sensor_msgs/PointCloud2 topic in the sonar frame (default: the only one)");
   cmd->add_option("--depth", o->depth_topic,
                   "sensor_msgs/FluidPressure topic, absolute Pa, to depth0 (default: the only one)");
+  cmd->add_option("--dvl", o->dvl_topic,
+                  "geometry_msgs/TwistWithCovarianceStamped topic, a DVL's velocity, to dvl0 (default: the only one)");
   cmd->add_flag("--bag-time", o->use_bag_time, "use the bag's receive times instead of the header stamps");
   cmd->add_option("--max-pair-offset", o->max_pair_offset_s,
                   "largest stamp difference of a stereo pair, s (default 0.005)");
@@ -68,8 +71,9 @@ void register_import(CLI::App& app, ExitCode& rc) {
       const BagExportResult r =
           export_bag(*e, [](double f) { std::fprintf(stderr, "\rviso export-bag: %5.1f%%", 100.0 * f); });
       std::fprintf(stderr, "\n");
-      std::printf("viso export-bag: %s -> %s: %lld IMU, %lld stereo frames, %lld sonar scans, %lld pressure\n",
-                  e->seq_dir.c_str(), e->bag_path.c_str(), r.imu, r.stereo_frames, r.scans, r.pressure);
+      std::printf(
+          "viso export-bag: %s -> %s: %lld IMU, %lld stereo frames, %lld sonar scans, %lld pressure, %lld DVL pings\n",
+          e->seq_dir.c_str(), e->bag_path.c_str(), r.imu, r.stereo_frames, r.scans, r.pressure, r.dvl);
       rc.value = 0;
     } catch (const InputError& err) {
       std::fprintf(stderr, "\nviso export-bag: error: %s\n", err.what());

@@ -7,6 +7,8 @@
 //   /cam1/image_raw  /camN/image_raw/compressed sensor_msgs/CompressedImage (PNG, lossless)
 //   /sonar0/points   sensor_msgs/PointCloud2, x y z intensity float32, in the sonar's frame
 //   /depth0/pressure sensor_msgs/FluidPressure, absolute Pa, its variance from sensor.yaml's noise_pa
+//   /dvl0/twist      geometry_msgs/TwistWithCovarianceStamped, the DVL's v_D (its beams are not in
+//                    a twist), sigma its fom (or beam_sigma_m_s); covariance[0] = -1 without bottom lock
 // `viso import-bag` reads it back to the same sequence (images pixel for pixel, IMU and scans to
 // the last written digit). Calibration stays in the folder's sensor.yaml files.
 #include <functional>
@@ -21,7 +23,7 @@ struct BagExportOptions {
 };
 
 struct BagExportResult {
-  long long imu = 0, stereo_frames = 0, scans = 0, pressure = 0;
+  long long imu = 0, stereo_frames = 0, scans = 0, pressure = 0, dvl = 0;
 };
 
 // progress(fraction of the camera frames written). InputError for a folder that cannot be read,

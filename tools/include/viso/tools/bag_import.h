@@ -6,8 +6,9 @@
 // (cam0, cam1: PNG; mono8, mono16 (scaled to 8 bit), bgr8, rgb8, bgra8, rgba8; jpeg or png
 // compressed), sensor_msgs/PointCloud2 (sonar0: PCD with x y z intensity, in the cloud's frame,
 // which must be the sonar's), sensor_msgs/FluidPressure (depth0/data.csv, pressure in Pa; the
-// message has no temperature, written as 0). Times are the messages' header stamps (the sensor's clock), or the
-// bag's receive times with use_bag_time (then also where a header stamp is zero).
+// message has no temperature, written as 0), geometry_msgs/TwistWithCovarianceStamped (dvl0: a
+// DVL's velocity in its own frame, as velocity-only pings). Times are the messages' header stamps (the sensor's clock),
+// or the bag's receive times with use_bag_time (then also where a header stamp is zero).
 //
 // Stereo: cam0 and cam1 images are paired by stamp (within max_pair_offset_s); a pair takes cam0's
 // stamp for both files, as EuRoC lists one stamp per pair. Unpaired images, messages out of time
@@ -33,6 +34,7 @@ struct BagImportOptions {
   // holds "left", "cam0" or sorts first is cam0; the one PointCloud2 topic is the sonar).
   std::string imu_topic, cam0_topic, cam1_topic, sonar_topic;
   std::string depth_topic;  // FluidPressure (empty: the one such topic, if any)
+  std::string dvl_topic;    // TwistWithCovarianceStamped (empty: the one such topic, if any)
   // A driver that publishes the gyroscope and the accelerometer on two topics (RealSense): both
   // named, or found when they are the bag's only two Imu topics; merged onto the faster one's
   // stamps, the other interpolated.
@@ -43,7 +45,7 @@ struct BagImportOptions {
 };
 
 struct BagTopicCount {
-  std::string sensor;  // imu0 | cam0 | cam1 | sonar0 | depth0
+  std::string sensor;  // imu0 | cam0 | cam1 | sonar0 | depth0 | dvl0
   std::string topic, type;
   long long messages = 0, written = 0, skipped = 0;
 };
@@ -59,7 +61,7 @@ struct BagImportResult {
 // The topics a bag's sensors come from: named in the options (checked against the bag), else found
 // by type as import_bag documents. types: topic -> ROS type. InputError as import_bag's.
 struct BagTopicChoice {
-  std::string imu, cam0, cam1, sonar, depth;  // empty: none
+  std::string imu, cam0, cam1, sonar, depth, dvl;  // empty: none
   // Two Imu topics to merge (imu is then empty): named as gyroscope and accelerometer, or the
   // bag's only two, their roles to be found from their messages (which fields are present).
   std::string imu_a, imu_b;

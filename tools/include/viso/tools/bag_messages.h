@@ -1,7 +1,8 @@
 #pragma once
 // One ROS 1 message's serialised bytes (a bag's message data record) to a measurement, for
 // `viso import-bag` and `viso live --replay REC.bag`: sensor_msgs/Imu, Image, CompressedImage
-// (PNG or JPEG), PointCloud2 and FluidPressure (docs/data_formats.md, "ROS bags").
+// (PNG or JPEG), PointCloud2, FluidPressure and geometry_msgs/TwistWithCovarianceStamped (a DVL's
+// velocity; docs/data_formats.md, "ROS bags").
 //
 // A bag is untrusted input: before anything is deserialised, the message's layout is walked and
 // every length field checked against the bytes that remain (roscpp's deserialiser sizes a vector
@@ -20,7 +21,7 @@
 
 namespace viso::bag {
 
-enum class MessageKind { Imu, Image, CompressedImage, PointCloud2, FluidPressure };
+enum class MessageKind { Imu, Image, CompressedImage, PointCloud2, FluidPressure, Twist };
 
 // The kind of a ROS type name ("sensor_msgs/Imu"), or none.
 std::optional<MessageKind> kind_of(const std::string& datatype);
@@ -36,6 +37,10 @@ struct DecodedMessage {
   // FluidPressure: absolute pressure [Pa] > 0 (t_ns is the header stamp; the message has no
   // temperature: 0).
   PressureSample pressure;
+  // TwistWithCovarianceStamped: a velocity-only DVL ping (no beams) in the DVL's frame; invalid
+  // (no bottom lock) when covariance[0] is -1, the ROS mark of an absent field; fom the largest
+  // linear sigma of the covariance (0 when it gives none).
+  DvlSample dvl;
 };
 
 // The largest image decoded (raw, or compressed: from its header, before decoding).
@@ -46,7 +51,7 @@ struct DecodeLimits {
 
 // False, with why in words, for a message whose bytes do not hold its type, or whose content is
 // not usable (an unsupported encoding, a cloud without x y z, a non-finite IMU sample, a pressure
-// that is not a finite positive absolute one).
+// that is not a finite positive absolute one, a twist not finite or over 20 m/s).
 bool decode_message(MessageKind kind, const std::uint8_t* data, std::size_t n, DecodedMessage* out, std::string* why,
                     const DecodeLimits& limits = {});
 
