@@ -214,6 +214,8 @@ dvl:  # the DVL's updater (with run.use_dvl)
   lost_after_s: 1  # no valid ping for this long is a lost bottom lock [s]
   beam_gated_events: 10  # pings in a row a beam is refused before it is reported
   twist_sigma_min_mps: 0.005  # least sigma of a velocity-only ping (a ROS twist) [m/s]
+  vertical_check_sigma: 5  # sigmas of the depth's scale against the DVL's vertical velocity that report it (a wrong density)
+  vertical_check_min: 0.005  # least depth scale error reported
 health:  # when the sonar is declared lost and the estimate diverged
   sonar_lost_after_scans: 10  # scans in a row without an applied sonar update before the sonar is declared lost
   weak_geometry_s: 8  # without a camera: report a stretch this long in which the sonar mostly left a direction of the motion weakly constrained, s (0: never)

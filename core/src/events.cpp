@@ -22,6 +22,7 @@ const char* event_kind_name(EventKind kind) {
     case EventKind::DvlLost: return "dvl_lost";
     case EventKind::DvlRegained: return "dvl_regained";
     case EventKind::DvlBeamGated: return "dvl_beam_gated";
+    case EventKind::DepthScaleSuspect: return "depth_scale_suspect";
   }
   return "unknown";
 }

@@ -55,7 +55,9 @@ System::System(const SystemConfig& config, const RigCalibration& rig)
     if (!rig_.dvl0 || !rig_.dvl0->dvl)
       throw InputError(std::string(mode_uses_depth_dvl(mode) ? "mode dr" : "run.use_dvl") +
                        ": the DVL (dvl0/sensor.yaml, sensor_type dvl) is missing");
-    dvl_ = std::make_unique<filter::DvlUpdater>(config_.dvl, *rig_.dvl0, rig_.imu0.T_BS);
+    filter::DvlParams dp = config_.dvl;
+    dp.check_depth_scale = static_cast<bool>(depth_);  // a wrong density shows against the DVL
+    dvl_ = std::make_unique<filter::DvlUpdater>(dp, *rig_.dvl0, rig_.imu0.T_BS);
     dvl_init_ = std::make_unique<filter::DvlInitializer>(filter::DvlInitParams{}, config_.filter.init, *rig_.dvl0,
                                                          rig_.imu0.T_BS, config_.filter.gravity_mps2);
   }

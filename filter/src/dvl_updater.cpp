@@ -163,6 +163,28 @@ UpdateResult DvlUpdater::process(Filter& f, const DvlSample& m) {
     }
     ls = std::move(kept);
   }
+  // The vertical-velocity error the kept rows imply, for the depth's scale (see the header).
+  {
+    const Eigen::MatrixXd Sk = ls.H * st.marginal_covariance(ls.blocks) * ls.H.transpose() +
+                               ls.noise_var * Eigen::MatrixXd::Identity(ls.rows(), ls.rows());
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Sk);
+    const Eigen::VectorXd h = ls.H.col(ImuBlock::kV + 2);
+    const double a = h.dot(ldlt.solve(h));
+    const double vz = x.v_IinW.z();
+    if (a > 0.0 && std::isfinite(a)) {
+      const double dv = h.dot(ldlt.solve(ls.r)) / a;
+      vz_num_ += dv * vz * a;
+      vz_den_ += vz * vz * a;
+      ++vz_pings_;
+    }
+    const double s_hat = vertical_scale(), s_sigma = vertical_scale_sigma();
+    if (p_.check_depth_scale && !scale_reported_ && std::abs(s_hat) > p_.vertical_check_sigma * s_sigma &&
+        std::abs(s_hat) > p_.vertical_check_min) {
+      scale_reported_ = true;
+      events_.push_back(make_event(m.t_ns, EventKind::DepthScaleSuspect, Sensor::Depth,
+                                   {s_hat, s_sigma, static_cast<double>(vz_pings_)}));
+    }
+  }
   const UpdateResult r = f.update(ls, chi2_quantile(p_.chi2_p, ls.rows()));
   if (r.applied) {
     ++stats_.updates;

@@ -186,36 +186,29 @@ void Runtime::estimator_loop() {
       l.lock();
       continue;
     }
-    if (src == kPressure) {
-      const PressureSample p = pressure_.front().m;
-      pressure_.pop_front();
+    if (src == kPressure || src == kDvl) {
+      // A navigation sample: the state is published when it updated it, or when the DVL started
+      // the filter (a moving start).
+      const bool pressure = src == kPressure;
+      Measurement m;
+      if (pressure) {
+        m = pressure_.front().m;
+        pressure_.pop_front();
+      } else {
+        m = dvl_.front().m;
+        dvl_.pop_front();
+      }
       if (late) {
-        ++counts_.pressure_dropped;
+        ++(pressure ? counts_.pressure_dropped : counts_.dvl_dropped);
         continue;
       }
       last_fed_t_ = t;
-      ++counts_.pressure_fed;
+      ++(pressure ? counts_.pressure_fed : counts_.dvl_fed);
       l.unlock();
-      const long long before = sys_.counts().depth_updates;
-      sys_.feed(p);
-      if (sys_.counts().depth_updates != before) publish_state();  // a depth update moved the state
-      l.lock();
-      continue;
-    }
-    if (src == kDvl) {
-      const DvlSample d = dvl_.front().m;
-      dvl_.pop_front();
-      if (late) {
-        ++counts_.dvl_dropped;
-        continue;
-      }
-      last_fed_t_ = t;
-      ++counts_.dvl_fed;
-      l.unlock();
-      const long long before = sys_.counts().dvl_updates;
-      sys_.feed(d);
-      // A DVL update moved the state, or the DVL started the filter (a moving start).
-      if (sys_.counts().dvl_updates != before || (sys_.initialized() && !was_initialized_)) publish_state();
+      const auto updates = [&] { return pressure ? sys_.counts().depth_updates : sys_.counts().dvl_updates; };
+      const long long before = updates();
+      sys_.feed(m);
+      if (updates() != before || (sys_.initialized() && !was_initialized_)) publish_state();
       was_initialized_ = sys_.initialized();
       l.lock();
       continue;

@@ -116,6 +116,7 @@ diagnostic_msgs::DiagnosticStatus to_status(const Event& e, const std::string& d
     case EventKind::DataSkipped:
     case EventKind::DvlLost:
     case EventKind::DvlBeamGated:
+    case EventKind::DepthScaleSuspect:
     case EventKind::StartWhileMoving: s.level = diagnostic_msgs::DiagnosticStatus::WARN; break;
     case EventKind::Diverged: s.level = diagnostic_msgs::DiagnosticStatus::ERROR; break;
     default: s.level = diagnostic_msgs::DiagnosticStatus::OK;

@@ -7,12 +7,15 @@
 #include <vector>
 
 #include "viso/filter/depth_updater.h"
+#include "viso/filter/dvl_updater.h"
 #include "viso/filter/error_state.h"
 #include "viso/filter/filter.h"
+#include "viso/sim/dvl_sim.h"
 #include "viso/sim/imu_sim.h"
 #include "viso/sim/pressure_sim.h"
 #include "viso/sim/rig.h"
 #include "viso/sim/trajectory.h"
+#include "viso/sim/world.h"
 
 using namespace viso;
 using namespace viso::filter;
@@ -134,4 +137,83 @@ TEST_CASE("depth updates hold the height within their noise while pitching, the 
   INFO("without the lever arm: within 3 sigma " << no_lever_share << ", worst " << no_lever_worst << " m");
   CHECK(no_lever_share < 0.5);
   CHECK(no_lever_worst > 3.0 * worst);
+}
+
+namespace {
+
+struct ScaleCheck {
+  double scale = 0.0, sigma = 0.0;
+  double depth_innovation_mean = 0.0, depth_nis = 0.0;
+  long long depth_innovations = 0;
+  int reported = 0;
+};
+
+// IMU, depth and DVL, 90 s, heaving by 0.6 m and pitching by 12 deg; sensor.yaml says
+// told_density, the water is true_density. The samples are taken in time order.
+ScaleCheck run_scale_check(double told_density, double true_density, std::uint64_t seed) {
+  sim::SimConfig c;
+  c.duration_s = 90.0;
+  c.trajectory.depth_amp_m = 0.6;
+  c.trajectory.pitch_amp_deg = 12.0;
+  c.depth.enabled = true;
+  c.depth.fluid_density_kg_m3 = told_density;
+  c.depth.true_fluid_density_kg_m3 = true_density;
+  c.dvl.enabled = true;
+  const sim::Trajectory traj(c.trajectory, c.duration_s);
+  const sim::World world = sim::build_world(c.world);
+  const sim::ImuSequence imu = sim::simulate_imu(traj, c.imu, c.duration_s, c.start_time_ns, seed);
+  const std::vector<PressureSample> pressure =
+      sim::simulate_pressure(traj, c.depth, sim::water_surface_z_m(c.world), c.duration_s, c.start_time_ns, seed + 1);
+  const std::vector<DvlSample> pings = sim::simulate_dvl(traj, world, c.dvl, c.duration_s, c.start_time_ns, seed + 2);
+  Filter f(FilterParams{}, sim::make_rig(c).imu_noise);
+  DepthUpdater depth(DepthParams{}, sim::depth_sensor_info(c.depth), Pose());
+  DvlParams dp;
+  dp.check_depth_scale = true;
+  DvlUpdater dvl(dp, sim::dvl_sensor_info(c.dvl), Pose());
+  ScaleCheck out;
+  size_t j = 0, k = 0;
+  bool attached = false;
+  for (size_t i = 0; i < imu.samples.size(); ++i) {
+    f.feed_imu(imu.samples[i]);
+    if (f.initialized() && !attached) dvl.attach(f), attached = true;
+    const TimeNs t_next = i + 1 < imu.samples.size() ? imu.samples[i + 1].t_ns : imu.samples[i].t_ns;
+    while ((j < pressure.size() && pressure[j].t_ns < t_next) || (k < pings.size() && pings[k].t_ns < t_next)) {
+      const bool ping = k < pings.size() && pings[k].t_ns < t_next &&
+                        (j >= pressure.size() || pressure[j].t_ns >= t_next || pings[k].t_ns < pressure[j].t_ns);
+      if (ping) {
+        dvl.process(f, pings[k++]);
+        for (const Event& e : dvl.take_events()) out.reported += e.kind == EventKind::DepthScaleSuspect;
+      } else {
+        depth.process(f, pressure[j++]);
+      }
+    }
+  }
+  out.scale = dvl.vertical_scale();
+  out.sigma = dvl.vertical_scale_sigma();
+  out.depth_innovation_mean = depth.innovation_mean();
+  out.depth_nis = depth.innovation_nis_mean();
+  out.depth_innovations = depth.innovations();
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a wrong fluid density (sea water told, fresh true) is found against the DVL, the right one is not",
+          "[filter][depth][dvl]") {
+  // 1025 told, 997 true: every depth change 2.73 % short.
+  for (std::uint64_t seed : {41, 42, 43}) {
+    const ScaleCheck right = run_scale_check(997.0, 997.0, seed);
+    const ScaleCheck wrong = run_scale_check(1025.0, 997.0, seed);
+    INFO("seed " << seed << ": right " << 100 * right.scale << " +- " << 100 * right.sigma << " %, wrong "
+                 << 100 * wrong.scale << " +- " << 100 * wrong.sigma << " %; the depth's own innovations: mean "
+                 << right.depth_innovation_mean << " / " << wrong.depth_innovation_mean << " of "
+                 << right.depth_innovations << ", NIS " << right.depth_nis << " / " << wrong.depth_nis);
+    CHECK(right.reported == 0);
+    CHECK(std::abs(right.scale) < 3.0 * right.sigma + 0.002);
+    CHECK(wrong.reported == 1);
+    // About half of the 2.73 %: the filter's vertical velocity is halfway between the depth's and
+    // the DVL's (the true DVL's own scale error, +0.2 %, is in it too).
+    CHECK(wrong.scale < -0.008);
+    CHECK(wrong.scale > -0.03);
+  }
 }

@@ -143,9 +143,12 @@ TEST_CASE("autopilot input over a real UDP socket: the log replayed gives the sa
       p, [&](const ImuSample&) { ++imu; }, [&](const PressureSample&) { ++pressure; });
   UdpSender tx(UdpEndpoint{"127.0.0.1", src.port()});
   const auto log = read_tlog(kTlog);
+  // Fast, but never more than 100 datagrams ahead of the receiver: a loaded machine that
+  // deschedules its thread must not overflow the socket's buffer (a loss this test would count).
   for (size_t i = 0; i < log.size(); ++i) {
     REQUIRE(tx.send(log[i].packet));
-    if (i % 200 == 199) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    for (int k = 0; k < 2000 && i >= 100 && src.counts().datagrams < i - 100; ++k)
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
   for (int k = 0; k < 200 && src.counts().datagrams < log.size(); ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

@@ -79,6 +79,12 @@ std::string describe(const Event& e) {
                     "blocked or failing transducer)",
                     t, v[0], v[1]);
       return buf;
+    case EventKind::DepthScaleSuspect:
+      std::snprintf(buf, sizeof(buf),
+                    "t = %.3f s: the depth sensor's vertical velocity is %+.1f %% (+- %.1f) of the DVL's over %.0f "
+                    "pings: check depth0's fluid_density_kg_m3 (997 fresh, 1025 sea water) and gravity_m_s2",
+                    t, 100.0 * v[0], 100.0 * v[1], v[2]);
+      return buf;
   }
   return std::string(event_kind_name(e.kind)) + ": " + e.detail;
 }

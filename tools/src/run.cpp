@@ -83,9 +83,14 @@ void write_run_report(const std::string& dir, const RunOptions& opt, const RunRe
   if (const auto* d = sys.dvl()) {
     // The DVL's calibration as estimated: its rotation from sensor.yaml's and its scale error.
     const Pose T_ID = d->T_ID();
-    j["dvl"] = {{"scale_error", d->scale()},           {"T_ID_position_m", {T_ID.p.x(), T_ID.p.y(), T_ID.p.z()}},
-                {"pings_invalid", d->pings_invalid()}, {"beams_used", d->beams_used()},
-                {"beams_gated", d->beams_gated()},     {"skipped_late", d->skipped_late()}};
+    j["dvl"] = {{"scale_error", d->scale()},
+                {"T_ID_position_m", {T_ID.p.x(), T_ID.p.y(), T_ID.p.z()}},
+                {"pings_invalid", d->pings_invalid()},
+                {"beams_used", d->beams_used()},
+                {"beams_gated", d->beams_gated()},
+                {"skipped_late", d->skipped_late()},
+                {"depth_vertical_scale", d->vertical_scale()},
+                {"depth_vertical_scale_sigma", d->vertical_scale_sigma()}};
   }
   if (r.accuracy) {
     j["accuracy"] = eval::to_json(*r.accuracy);

@@ -33,8 +33,11 @@ enum class EventKind : std::uint8_t {
   DvlLost,            // the DVL's bottom lock lost; values[0]: seconds without a valid ping
   DvlRegained,        // values[0]: the time without bottom lock [s]
   DvlBeamGated,       // a beam refused repeatedly; values[0]: beam, values[1]: pings in a row
+  // The depth's vertical velocity disagrees with the DVL's by a scale (a wrong fluid density or
+  // gravity); values[0]: the scale (the depth's over the DVL's, less 1), [1]: its sigma, [2]: pings.
+  DepthScaleSuspect,
 };
-inline constexpr int kEventKinds = static_cast<int>(EventKind::DvlBeamGated) + 1;
+inline constexpr int kEventKinds = static_cast<int>(EventKind::DepthScaleSuspect) + 1;
 
 enum class Sensor : std::uint8_t { None, Imu, Cam0, Cam1, Stereo, Sonar, GroundTruth, Estimator, Depth, Dvl };
 

@@ -9,9 +9,10 @@
 // a state block augmented at the first sample, z_s = d_0 + z_S(0), with that sample's noise and
 // its correlation with the pose, so that the world frame keeps its origin at the start.
 //
-// Each sample is gated by chi-square (1 dof); its normalised innovation r / sqrt(S) is kept, so
-// that a wrong density or surface pressure (a scale or offset of every sample) shows as a drift
-// of their mean (innovation_mean()).
+// Each sample is gated by chi-square (1 dof); its normalised innovation r / sqrt(S) is kept
+// (innovation_mean(), innovation_nis_mean()). A wrong density, a scale of every depth change, does
+// not show there: where the depth holds the vertical, the filter follows it and the innovations
+// stay white. It shows against the DVL's vertical velocity (dvl_updater.h, DepthScaleSuspect).
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -56,7 +57,7 @@ class DepthUpdater : public UpdaterFor<PressureSample> {
   // The surface height: told, or the estimate after the last sample (NaN before the first).
   double surface_z_m() const { return p_.surface_known ? p_.water_surface_z_m : surface_est_; }
   // Mean and count of the normalised innovations r / sqrt(S) of the samples tested (gated ones
-  // included): near 0 with the right density and surface pressure.
+  // included): near 0 with the right model.
   double innovation_mean() const { return n_innov_ > 0 ? sum_innov_ / n_innov_ : 0.0; }
   // Their mean square (the normalised innovation squared): near 1 with the right model.
   double innovation_nis_mean() const { return n_innov_ > 0 ? sum_nis_ / n_innov_ : 0.0; }

@@ -14,7 +14,18 @@
 // ping's joint update, which is gated again over its rows. Health: a ping without a valid velocity
 // for lost_after_s is a lost bottom lock (DvlLost, then DvlRegained); a beam refused in
 // beam_gated_events pings in a row is reported once (DvlBeamGated).
+//
+// The depth's scale (a wrong fluid density is a scale of every depth change): where a depth
+// sensor holds the vertical, the filter's vertical velocity is the depth's, and a scale error s
+// of the depth shows in the DVL's innovations, not in the depth's own (which follow it). Each ping
+// gives the vertical-velocity error its rows imply, dv_k = (h^T S^-1 r) / (h^T S^-1 h) with h the
+// rows' column of the world-z velocity, of variance 1 / (h^T S^-1 h). Over the pings, weighted by
+// the vertical velocity v_k the filter holds, s^ = -sum(dv_k v_k a_k) / sum(v_k^2 a_k) and its
+// sigma 1 / sqrt(sum(v_k^2 a_k)): a matched filter for dv = -s v, zero-mean under a right model.
+// With check_depth_scale, |s^| over vertical_check_sigma sigmas and vertical_check_min is
+// reported once (DepthScaleSuspect).
 #include <array>
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -35,6 +46,9 @@ struct DvlParams {
   double lost_after_s = 1.0;           // no valid ping for this long: bottom lock lost
   int beam_gated_events = 10;          // a beam refused in this many pings in a row is reported
   double twist_sigma_min_mps = 0.005;  // floor of a velocity-only ping's sigma
+  bool check_depth_scale = false;      // set by the System when a depth sensor is used
+  double vertical_check_sigma = 5.0;
+  double vertical_check_min = 0.005;
 
   template <class V>
   void visit(V& v) {
@@ -47,6 +61,9 @@ struct DvlParams {
     v("lost_after_s", lost_after_s, "no valid ping for this long is a lost bottom lock [s]");
     v("beam_gated_events", beam_gated_events, "pings in a row a beam is refused before it is reported");
     v("twist_sigma_min_mps", twist_sigma_min_mps, "least sigma of a velocity-only ping (a ROS twist) [m/s]");
+    v("vertical_check_sigma", vertical_check_sigma,
+      "sigmas of the depth's scale against the DVL's vertical velocity that report it (a wrong density)");
+    v("vertical_check_min", vertical_check_min, "least depth scale error reported");
   }
 };
 
@@ -78,6 +95,12 @@ class DvlUpdater : public UpdaterFor<DvlSample> {
   long long beams_gated() const { return beams_gated_; }
   long long skipped_late() const { return skipped_late_; }
   bool bottom_lock() const { return !lost_; }
+  // The depth's vertical velocity over the DVL's, less 1 (s^ above), and its sigma (infinite
+  // before any vertical motion).
+  double vertical_scale() const { return vz_den_ > 0.0 ? -vz_num_ / vz_den_ : 0.0; }
+  double vertical_scale_sigma() const {
+    return vz_den_ > 0.0 ? 1.0 / std::sqrt(vz_den_) : std::numeric_limits<double>::infinity();
+  }
 
  private:
   DvlParams p_;
@@ -89,6 +112,9 @@ class DvlUpdater : public UpdaterFor<DvlSample> {
   TimeNs last_valid_ns_ = std::numeric_limits<TimeNs>::min();
   bool lost_ = false;
   std::array<int, 4> gated_in_row_{};
+  double vz_num_ = 0.0, vz_den_ = 0.0;
+  long long vz_pings_ = 0;
+  bool scale_reported_ = false;
   std::vector<Event> events_;
   const PoseBlock* extrinsic_ = nullptr;
   const VectorBlock* scale_ = nullptr;
