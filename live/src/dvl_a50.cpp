@@ -223,7 +223,7 @@ void DvlA50Source::loop() {
       continue;
     }
     const int fd = socket(AF_INET, SOCK_STREAM, 0);
-    bool connected = false;
+    bool connected = false, refused = false;
     if (fd >= 0) {
       // A non-blocking connect, waited for in steps that notice stop().
       fcntl(fd, F_SETFL, fcntl(fd, F_GETFL, 0) | O_NONBLOCK);
@@ -238,12 +238,13 @@ void DvlA50Source::loop() {
             getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len);
             if (err != 0) {
               set_status(std::string("cannot connect: ") + std::strerror(err));
+              refused = true;
               break;
             }
             connected = true;
           }
         }
-        if (!connected && status().empty()) set_status("cannot connect: no answer in 2 s");
+        if (!connected && !refused && !stop_) set_status("cannot connect: no answer in 2 s");
       } else {
         set_status(std::string("cannot connect: ") + std::strerror(errno));
       }
