@@ -163,10 +163,13 @@ UpdateResult DvlUpdater::process(Filter& f, const DvlSample& m) {
     }
     ls = std::move(kept);
   }
-  // The vertical-velocity error the kept rows imply, for the depth's scale (see the header).
+  // The vertical-velocity error the kept rows imply, for the depth's scale (see the header); their
+  // innovation covariance is the kept part of the one the beams were gated with.
   {
-    const Eigen::MatrixXd Sk = ls.H * st.marginal_covariance(ls.blocks) * ls.H.transpose() +
-                               ls.noise_var * Eigen::MatrixXd::Identity(ls.rows(), ls.rows());
+    Eigen::MatrixXd Sk(ls.rows(), ls.rows());
+    for (std::size_t i = 0; i < keep.size(); ++i)
+      for (std::size_t j = 0; j < keep.size(); ++j)
+        Sk(static_cast<int>(i), static_cast<int>(j)) = S(keep[i], keep[j]) + (i == j ? ls.noise_var : 0.0);
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(Sk);
     const Eigen::VectorXd h = ls.H.col(ImuBlock::kV + 2);
     const double a = h.dot(ldlt.solve(h));
